@@ -1,0 +1,1 @@
+"""Dataset files (VMRD, L-VMRD), the description grammar and its checker."""

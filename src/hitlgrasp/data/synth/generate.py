@@ -1,0 +1,115 @@
+"""``hitlgrasp data generate``: many scenes in parallel, resumable, byte-identical for a seed."""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import os
+import random
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from PIL import Image
+from tqdm import tqdm
+
+from hitlgrasp.data.lvmrd import LvmrdAnnotation, build_lvmrd
+from hitlgrasp.data.splits import make_splits, write_splits
+from hitlgrasp.data.synth import physics
+from hitlgrasp.data.synth.annotate import annotate
+from hitlgrasp.data.synth.domains import DOMAINS
+from hitlgrasp.data.synth.scene_builder import simulate_scene
+from hitlgrasp.data.vmrd import IMAGES, write_scene
+
+DEPTH, SEGMENTATION, META = "Depth", "Segmentation", "Meta"
+JPEG_QUALITY = 92
+DEFAULT_SIZE = (320, 240)
+
+
+@dataclass(frozen=True)
+class GenerateOptions:
+    out: Path
+    scenes: int
+    seed: int
+    domain: str = "sim"
+    width: int = DEFAULT_SIZE[0]
+    height: int = DEFAULT_SIZE[1]
+    first_index: int = 1
+
+    def image_id(self, n: int) -> str:
+        return f"{self.first_index + n:05d}"
+
+
+def scene_done(out: Path, image_id: str) -> bool:
+    """The L-VMRD file is written last, so its presence means the scene is complete."""
+    return (out / "LVMRD" / f"{image_id}.json").exists()
+
+
+_worker: dict = {}
+
+
+def _init_worker() -> None:
+    _worker["client"] = physics.connect()
+    _worker["scratch"] = Path(tempfile.mkdtemp(prefix="hitlgrasp-"))
+
+
+def _atomic_write(path: Path, write) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".part")
+    write(tmp)
+    os.replace(tmp, path)
+
+
+def generate_one(options: GenerateOptions, n: int) -> tuple[str, int]:
+    """Simulate, render, label and write scene ``n``; returns (id, objects)."""
+    if "client" not in _worker:
+        _init_worker()
+    image_id = options.image_id(n)
+    rng = random.Random(f"hitlgrasp-{options.seed}-{options.domain}-{n}")
+    sim = simulate_scene(_worker["client"], rng, DOMAINS[options.domain], options.width, options.height,
+                         _worker["scratch"])
+    scene, index_seg, meta = annotate(sim, image_id, rng)
+    meta["domain"] = options.domain
+    out = options.out
+    _atomic_write(out / IMAGES / f"{image_id}.jpg",
+                  lambda p: Image.fromarray(sim.rgb).save(p, "JPEG", quality=JPEG_QUALITY))
+    depth_mm = np.clip(np.round(sim.depth * 1000), 0, 65535).astype(np.uint16)
+    _atomic_write(out / DEPTH / f"{image_id}.png", lambda p: Image.fromarray(depth_mm).save(p, "PNG"))
+    _atomic_write(out / SEGMENTATION / f"{image_id}.png", lambda p: Image.fromarray(index_seg).save(p, "PNG"))
+    _atomic_write(out / META / f"{image_id}.json", lambda p: p.write_text(json.dumps(meta, indent=1)))
+    write_scene(out, scene)
+    annotation = build_lvmrd(scene, options.seed)
+    _atomic_write(out / "LVMRD" / f"{image_id}.json", lambda p: write_lvmrd_to(annotation, p))
+    return image_id, len(scene.objects)
+
+
+def write_lvmrd_to(annotation: LvmrdAnnotation, path: Path) -> None:
+    path.write_text(json.dumps(annotation.to_json(), indent=1))
+
+
+def _run(args: tuple[GenerateOptions, int]) -> tuple[str, int]:
+    return generate_one(*args)
+
+
+def generate(options: GenerateOptions, workers: int = 1, progress: bool = True) -> list[str]:
+    """Write every missing scene, then the split files over all scenes; returns all ids."""
+    if options.domain not in DOMAINS:
+        raise ValueError(f"unknown domain {options.domain!r}; choose from {', '.join(DOMAINS)}")
+    options.out.mkdir(parents=True, exist_ok=True)
+    todo = [n for n in range(options.scenes) if not scene_done(options.out, options.image_id(n))]
+    bar = tqdm(total=options.scenes, initial=options.scenes - len(todo), desc=f"generate {options.domain}",
+               unit="scene", disable=not progress)
+    if workers <= 1:
+        for n in todo:
+            generate_one(options, n)
+            bar.update()
+    else:
+        context = multiprocessing.get_context("spawn")
+        with context.Pool(workers, initializer=_init_worker) as pool:
+            for _ in pool.imap_unordered(_run, [(options, n) for n in todo]):
+                bar.update()
+    bar.close()
+    ids = [options.image_id(n) for n in range(options.scenes)]
+    write_splits(options.out, make_splits(ids, options.seed))
+    return ids

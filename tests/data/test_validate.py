@@ -1,0 +1,74 @@
+"""Each malformed-file case gives one clear line naming file and field."""
+
+from pathlib import Path
+
+import pytest
+
+from hitlgrasp.data.build import build_lvmrd_root
+from hitlgrasp.data.validate import validate_root
+
+from conftest import PAPER_EXAMPLE_GRASPS, PAPER_EXAMPLE_XML, write_vmrd_root
+
+
+def test_valid_root(vmrd_root: Path):
+    report = validate_root(vmrd_root)
+    assert report.ok, report.problems
+    assert (report.images, report.objects, report.grasps) == (1, 4, 3)
+
+
+CORRUPTIONS = {
+    "unknown class": (PAPER_EXAMPLE_XML.replace("<name>apple</name>", "<name>spaceship</name>"), None,
+                      "object[3]/name"),
+    "box outside": (PAPER_EXAMPLE_XML.replace("<xmax>171</xmax>", "<xmax>400</xmax>"), None, "object[3]/bndbox"),
+    "malformed number": (PAPER_EXAMPLE_XML.replace("<ymin>51</ymin>", "<ymin>5l</ymin>"), None,
+                         "object[3]/bndbox/ymin"),
+    "malformed xml": (PAPER_EXAMPLE_XML.replace("</annotation>", "<annotation>"), None, "xml"),
+    "cycle": (PAPER_EXAMPLE_XML.replace("<index>3</index><father/>", "<index>3</index><father><num>1</num></father>"),
+              None, "father/children"),
+    "unknown grasp object": (None, PAPER_EXAMPLE_GRASPS.replace("145 60 165 60 165 70 145 70 4 1",
+                                                                "145 60 165 60 165 70 145 70 9 1"), "line 3"),
+    "unknown father": (PAPER_EXAMPLE_XML.replace("<father><num>2</num></father>", "<father><num>7</num></father>"),
+                       None, "object[0]/father"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CORRUPTIONS))
+def test_corrupted_variant_reports_file_and_field(tmp_path: Path, case: str):
+    xml, grasps, field = CORRUPTIONS[case]
+    root = write_vmrd_root(tmp_path / case.replace(" ", "_"), xml or PAPER_EXAMPLE_XML,
+                           grasps or PAPER_EXAMPLE_GRASPS)
+    report = validate_root(root)
+    assert not report.ok
+    lines = [str(p) for p in report.problems]
+    assert any(field in line and ("00001.xml" in line or "00001.txt" in line) for line in lines), lines
+
+
+def test_missing_and_corrupt_image(vmrd_root: Path):
+    image = vmrd_root / "JPEGImages" / "00001.jpg"
+    image.write_bytes(b"not a jpeg")
+    assert "corrupt" in str(validate_root(vmrd_root).problems[0])
+    image.unlink()
+    assert "missing image" in str(validate_root(vmrd_root).problems[0])
+
+
+def test_not_a_vmrd_root(tmp_path: Path):
+    assert "not a VMRD root" in str(validate_root(tmp_path).problems[0])
+
+
+def test_build_lvmrd_then_validate(vmrd_root: Path, tmp_path: Path):
+    write_vmrd_root(vmrd_root, PAPER_EXAMPLE_XML.replace("<name>apple</name>", "<name>spaceship</name>"),
+                    image_id="00002")
+    report = build_lvmrd_root(vmrd_root, tmp_path / "lvmrd", progress=False)
+    assert report.built == ["00001"] and report.dropped  # the bad scene is dropped, reported
+    check = validate_root(tmp_path / "lvmrd")
+    assert check.ok, check.problems
+    assert check.descriptions > 0
+    assert (tmp_path / "lvmrd" / "ImageSets" / "Main" / "train.txt").exists()
+
+
+def test_corrupt_lvmrd_json_is_reported(vmrd_root: Path, tmp_path: Path):
+    out = tmp_path / "lvmrd"
+    build_lvmrd_root(vmrd_root, out, progress=False)
+    (out / "LVMRD" / "00001.json").write_text("{not json")
+    lines = [str(p) for p in validate_root(out).problems]
+    assert any("00001.json" in line and "json" in line for line in lines)

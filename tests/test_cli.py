@@ -1,0 +1,50 @@
+"""The user-facing commands: clear one-line errors and exit codes, never tracebacks."""
+
+from pathlib import Path
+
+from click.testing import CliRunner
+from PIL import Image
+
+from hitlgrasp.cli import main
+
+from conftest import PAPER_EXAMPLE_XML, write_vmrd_root
+
+
+def run(*args: str):
+    return CliRunner().invoke(main, [str(a) for a in args])
+
+
+def test_validate_ok_prints_one_summary_line(vmrd_root: Path):
+    result = run("data", "validate", vmrd_root)
+    assert result.exit_code == 0, result.output
+    assert result.output.strip().splitlines() == ["OK: 1 images, 4 objects, 3 grasps, 0 descriptions"]
+
+
+def test_validate_bad_root_exits_non_zero_without_traceback(tmp_path: Path):
+    root = write_vmrd_root(tmp_path / "bad", PAPER_EXAMPLE_XML.replace("<name>apple</name>", "<name>rocket</name>"))
+    result = run("data", "validate", root)
+    assert result.exit_code == 1
+    assert "Traceback" not in result.output
+    assert "00001.xml: object[3]/name: unknown class 'rocket'" in result.output
+
+
+def test_build_lvmrd_and_show(vmrd_root: Path, tmp_path: Path):
+    out = tmp_path / "lvmrd"
+    result = run("data", "build-lvmrd", vmrd_root, "--out", out)
+    assert result.exit_code == 0, result.output
+    assert run("data", "validate", out).exit_code == 0
+    png = tmp_path / "show.png"
+    result = run("data", "show", out, "00001", "--out", png)
+    assert result.exit_code == 0, result.output
+    with Image.open(png) as image:
+        assert image.size == (200, 150)
+
+
+def test_build_in_place_refused(vmrd_root: Path):
+    result = run("data", "build-lvmrd", vmrd_root, "--out", vmrd_root)
+    assert result.exit_code == 1 and "must differ" in result.output
+
+
+def test_show_unknown_id(vmrd_root: Path, tmp_path: Path):
+    result = run("data", "show", vmrd_root, "99999", "--out", tmp_path / "x.png")
+    assert result.exit_code == 1 and "99999" in result.output
