@@ -124,5 +124,103 @@ def show_command(root: Path, image_id: str, out: Path) -> None:
     click.echo(f"wrote {out}")
 
 
+@main.group()
+def train() -> None:
+    """Train models (resumes from OUT/last when it exists)."""
+
+
+@main.group("eval")
+def evaluate() -> None:
+    """Evaluate trained models."""
+
+
+@train.command("grasp")
+@click.option("--data", "data_root", required=True, type=click.Path(exists=True, file_okay=False, path_type=Path))
+@click.option("--config", "config_file", type=click.Path(exists=True, dir_okay=False, path_type=Path),
+              help="JSON with 'model' (GraspDetectorConfig) and 'train' (TrainSettings) sections.")
+@click.option("--out", required=True, type=click.Path(file_okay=False, path_type=Path))
+@click.option("--quiet", is_flag=True, help="No progress bar.")
+def train_grasp_command(data_root: Path, config_file: Path | None, out: Path, quiet: bool) -> None:
+    """Train the K-GPN grasp detector (or End2End with "use_k": false)."""
+    import torch
+
+    from hitlgrasp.data.grasp_dataset import GraspDataset
+    from hitlgrasp.engine.trainer import Trainer, TrainSettings
+    from hitlgrasp.models.grasp_detector import GraspDetectorConfig
+    from hitlgrasp.models.grasp_detector.io import read_run_config
+    from hitlgrasp.models.grasp_detector.training import GraspTask
+
+    try:
+        model_overrides, train_settings = read_run_config(config_file)
+        config = GraspDetectorConfig.from_json(model_overrides)
+        settings = TrainSettings.from_json(train_settings)
+        train_set = GraspDataset(data_root, "train", config.width, config.height, flip=True)
+        val_set = GraspDataset(data_root, "val", config.width, config.height)
+    except (ValueError, TypeError) as err:
+        fail(f"bad configuration: {err}")
+    except DatasetError as err:
+        fail([str(p) for p in err.problems])
+    if len(train_set) == 0:
+        fail(f"{data_root}: the train split is empty")
+    torch.set_num_threads(max(1, torch.get_num_threads()))
+    info = Trainer(GraspTask(config, val_set), train_set, out, settings, progress=not quiet).fit()
+    click.echo(f"trained {info['global_step']} steps in {info['train_seconds'] / 60:.1f} min; "
+               f"best {info['metric']} {info['best_metric']}; checkpoints in {out}")
+
+
+@evaluate.command("grasp")
+@click.option("--data", "data_root", required=True, type=click.Path(exists=True, file_okay=False, path_type=Path))
+@click.option("--split", default="test", show_default=True, type=click.Choice(["train", "val", "test", "all"]))
+@click.option("--checkpoint", type=click.Path(path_type=Path),
+              help="Checkpoint stem or .safetensors file; default: the committed weights for the mode.")
+@click.option("--mode", required=True, type=click.Choice(["oracle", "end2end"]))
+@click.option("--json", "json_out", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--limit", type=click.IntRange(1), help="Score only the first N images of the split.")
+def eval_grasp_command(data_root: Path, split: str, checkpoint: Path | None, mode: str, json_out: Path | None,
+                       limit: int | None) -> None:
+    """R@1..10 and P@1..10 (percent) of the grasp detector."""
+    import json
+
+    from hitlgrasp.data.grasp_dataset import GraspDataset
+    from hitlgrasp.engine.checkpoint import CheckpointError
+    from hitlgrasp.evaluation.grasp_eval import evaluate_grasps
+    from hitlgrasp.models.grasp_detector.io import load_detector
+    from hitlgrasp.paths import DEFAULT_GRASP_WEIGHTS
+
+    checkpoint = checkpoint or DEFAULT_GRASP_WEIGHTS[mode]
+    try:
+        model = load_detector(checkpoint)
+        dataset = GraspDataset(data_root, split, model.config.width, model.config.height)
+    except CheckpointError as err:
+        fail(str(err))
+    except DatasetError as err:
+        fail([str(p) for p in err.problems])
+    if mode == "oracle" and not model.config.use_k:
+        fail(f"{checkpoint} is an End2End model (no k); use --mode end2end or a K-GPN checkpoint")
+    count = min(limit or len(dataset), len(dataset))
+    try:
+        metrics = evaluate_grasps(model, (dataset[i] for i in range(count)), mode, progress=True, total=count)
+    except ValueError as err:
+        fail(str(err))
+    keys = [f"R@{k}" for k in (1, 3, 5, 10)] + [f"P@{k}" for k in (1, 3, 5, 10)]
+    click.echo(f"{mode} on {data_root} {split}: {int(metrics['images'])} images "
+               f"({int(metrics['skipped'])} without a collision-free object with grasps)")
+    click.echo("  ".join(f"{k} {metrics[k]:.1f}" for k in keys))
+    if json_out:
+        json_out.write_text(json.dumps({k: round(metrics[k], 2) for k in keys} |
+                                       {"images": int(metrics["images"]), "mode": mode, "split": split,
+                                        "checkpoint": str(checkpoint)}, indent=1))
+
+
+@main.command("demo")
+@click.option("--out", default=Path("demo_output"), show_default=True,
+              type=click.Path(file_okay=False, path_type=Path))
+def demo_command(out: Path) -> None:
+    """Run the main job on the bundled sample scenes and say what it showed."""
+    from hitlgrasp.demo import run_demo
+
+    run_demo(out)
+
+
 if __name__ == "__main__":
     main()

@@ -15,10 +15,12 @@ from hitlgrasp.data.synth.scene_builder import SimulatedScene
 from hitlgrasp.structures.grasp import Grasp
 from hitlgrasp.structures.scene import GraspLabel, Scene, SceneObject, tree_lists_from_pairs
 
-MAX_OPENING = 0.10  # metres a parallel gripper opens to
+MAX_OPENING = 0.12  # metres a parallel gripper opens to (the paper's Kinova Jaco hand opens wider)
 FINGER_MARGIN = 0.012  # opening beyond the object's width
 JAW = 0.02  # finger width, metres
 GRASP_SPACING = 0.035
+EDGE_GRASP_WIDTH = 0.024  # a pinch across the rim of a slab too wide to grasp whole
+THIN_SLAB = 0.03
 MAX_GRASPS_PER_OBJECT = 8
 MIN_VISIBLE_PIXELS = 25
 UP = np.array([0.0, 0.0, 1.0])
@@ -48,15 +50,19 @@ def part_candidates(part: Part, position: np.ndarray, rotation: np.ndarray) -> l
     out: list[GraspCandidate] = []
     if part.kind == "box":
         half = np.array(part.size)
-        top = position + UP * float(np.abs(rotation[2, :]) @ half)
-        for i in range(3):
-            closing = rotation[:, i]
-            if abs(closing[2]) > 0.5:
-                continue
-            others = [k for k in range(3) if k != i]
-            k = min(others, key=lambda j: abs(rotation[2, j]))
+        vertical = float(np.abs(rotation[2, :]) @ half)
+        top = position + UP * vertical
+        horizontal = [i for i in range(3) if abs(rotation[2, i]) <= 0.5]
+        fits = [i for i in horizontal if 2 * half[i] + FINGER_MARGIN <= MAX_OPENING]
+        for i in fits:
+            k = min((j for j in range(3) if j != i), key=lambda j: abs(rotation[2, j]))
             for t in _spread(half[k], 0.6):
-                out.append(GraspCandidate(top + rotation[:, k] * t, closing, 2 * half[i]))
+                out.append(GraspCandidate(top + rotation[:, k] * t, rotation[:, i], 2 * half[i]))
+        if not fits and vertical <= THIN_SLAB:  # notebook, paper: pinch the middle of each rim
+            for i in horizontal:
+                for sign in (-1.0, 1.0):
+                    rim = top + rotation[:, i] * sign * (half[i] - EDGE_GRASP_WIDTH / 2)
+                    out.append(GraspCandidate(rim, rotation[:, i], EDGE_GRASP_WIDTH))
     elif part.kind in ("cylinder", "capsule"):
         r, length = part.size
         axis = rotation[:, 2]

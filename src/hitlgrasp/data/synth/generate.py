@@ -25,6 +25,7 @@ from hitlgrasp.data.vmrd import IMAGES, write_scene
 DEPTH, SEGMENTATION, META = "Depth", "Segmentation", "Meta"
 JPEG_QUALITY = 92
 DEFAULT_SIZE = (320, 240)
+MIN_OBJECTS, MAX_ATTEMPTS = 2, 10
 
 
 @dataclass(frozen=True)
@@ -67,9 +68,12 @@ def generate_one(options: GenerateOptions, n: int) -> tuple[str, int]:
         _init_worker()
     image_id = options.image_id(n)
     rng = random.Random(f"hitlgrasp-{options.seed}-{options.domain}-{n}")
-    sim = simulate_scene(_worker["client"], rng, DOMAINS[options.domain], options.width, options.height,
-                         _worker["scratch"])
-    scene, index_seg, meta = annotate(sim, image_id, rng)
+    for _ in range(MAX_ATTEMPTS):  # objects can roll out of view; redraw until two are visible
+        sim = simulate_scene(_worker["client"], rng, DOMAINS[options.domain], options.width, options.height,
+                             _worker["scratch"])
+        scene, index_seg, meta = annotate(sim, image_id, rng)
+        if len(scene.objects) >= MIN_OBJECTS:
+            break
     meta["domain"] = options.domain
     out = options.out
     _atomic_write(out / IMAGES / f"{image_id}.jpg",

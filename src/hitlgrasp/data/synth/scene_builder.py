@@ -17,7 +17,7 @@ from hitlgrasp.data.synth.domains import Domain
 from hitlgrasp.data.synth.physics import pb
 from hitlgrasp.structures.scene import CLASSES
 
-WORKSPACE = (0.14, 0.1)  # half extents of the drop area, metres
+WORKSPACE = (0.11, 0.08)  # half extents of the drop area, metres
 STACK_PROBABILITY = 0.6
 REPEAT_CLASS_PROBABILITY = 0.15
 DROP_STEPS, FINAL_STEPS = 120, 240

@@ -1,0 +1,38 @@
+<annotation>
+  <filename>00001.jpg</filename>
+  <size>
+    <width>320</width>
+    <height>240</height>
+    <depth>3</depth>
+  </size>
+  <object>
+    <name>wallet</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>122</xmin>
+      <ymin>60</ymin>
+      <xmax>206</xmax>
+      <ymax>131</ymax>
+    </bndbox>
+    <index>1</index>
+    <father />
+    <children>
+      <num>2</num>
+    </children>
+  </object>
+  <object>
+    <name>pliers</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>98</xmin>
+      <ymin>89</ymin>
+      <xmax>165</xmax>
+      <ymax>177</ymax>
+    </bndbox>
+    <index>2</index>
+    <father>
+      <num>1</num>
+    </father>
+    <children />
+  </object>
+</annotation>

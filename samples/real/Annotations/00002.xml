@@ -1,0 +1,51 @@
+<annotation>
+  <filename>00002.jpg</filename>
+  <size>
+    <width>320</width>
+    <height>240</height>
+    <depth>3</depth>
+  </size>
+  <object>
+    <name>card</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>98</xmin>
+      <ymin>67</ymin>
+      <xmax>147</xmax>
+      <ymax>108</ymax>
+    </bndbox>
+    <index>1</index>
+    <father />
+    <children>
+      <num>2</num>
+    </children>
+  </object>
+  <object>
+    <name>screwdriver</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>18</xmin>
+      <ymin>72</ymin>
+      <xmax>127</xmax>
+      <ymax>92</ymax>
+    </bndbox>
+    <index>2</index>
+    <father>
+      <num>1</num>
+    </father>
+    <children />
+  </object>
+  <object>
+    <name>cans</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>187</xmin>
+      <ymin>41</ymin>
+      <xmax>257</xmax>
+      <ymax>86</ymax>
+    </bndbox>
+    <index>3</index>
+    <father />
+    <children />
+  </object>
+</annotation>

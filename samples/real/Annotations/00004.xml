@@ -1,0 +1,38 @@
+<annotation>
+  <filename>00004.jpg</filename>
+  <size>
+    <width>320</width>
+    <height>240</height>
+    <depth>3</depth>
+  </size>
+  <object>
+    <name>glasses</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>77</xmin>
+      <ymin>112</ymin>
+      <xmax>184</xmax>
+      <ymax>203</ymax>
+    </bndbox>
+    <index>1</index>
+    <father />
+    <children>
+      <num>2</num>
+    </children>
+  </object>
+  <object>
+    <name>banana</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>74</xmin>
+      <ymin>76</ymin>
+      <xmax>111</xmax>
+      <ymax>156</ymax>
+    </bndbox>
+    <index>2</index>
+    <father>
+      <num>1</num>
+    </father>
+    <children />
+  </object>
+</annotation>

@@ -1,0 +1,84 @@
+<annotation>
+  <filename>00005.jpg</filename>
+  <size>
+    <width>320</width>
+    <height>240</height>
+    <depth>3</depth>
+  </size>
+  <object>
+    <name>mobile phone</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>135</xmin>
+      <ymin>70</ymin>
+      <xmax>209</xmax>
+      <ymax>145</ymax>
+    </bndbox>
+    <index>1</index>
+    <father />
+    <children>
+      <num>4</num>
+      <num>5</num>
+    </children>
+  </object>
+  <object>
+    <name>paper</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>86</xmin>
+      <ymin>100</ymin>
+      <xmax>166</xmax>
+      <ymax>162</ymax>
+    </bndbox>
+    <index>2</index>
+    <father />
+    <children>
+      <num>3</num>
+    </children>
+  </object>
+  <object>
+    <name>umbrella</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>22</xmin>
+      <ymin>11</ymin>
+      <xmax>141</xmax>
+      <ymax>136</ymax>
+    </bndbox>
+    <index>3</index>
+    <father>
+      <num>2</num>
+    </father>
+    <children />
+  </object>
+  <object>
+    <name>bottle</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>153</xmin>
+      <ymin>1</ymin>
+      <xmax>207</xmax>
+      <ymax>107</ymax>
+    </bndbox>
+    <index>4</index>
+    <father>
+      <num>1</num>
+    </father>
+    <children />
+  </object>
+  <object>
+    <name>toothbrush</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>135</xmin>
+      <ymin>51</ymin>
+      <xmax>169</xmax>
+      <ymax>130</ymax>
+    </bndbox>
+    <index>5</index>
+    <father>
+      <num>1</num>
+    </father>
+    <children />
+  </object>
+</annotation>

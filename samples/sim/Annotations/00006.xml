@@ -1,0 +1,87 @@
+<annotation>
+  <filename>00006.jpg</filename>
+  <size>
+    <width>320</width>
+    <height>240</height>
+    <depth>3</depth>
+  </size>
+  <object>
+    <name>notebook</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>103</xmin>
+      <ymin>85</ymin>
+      <xmax>202</xmax>
+      <ymax>160</ymax>
+    </bndbox>
+    <index>1</index>
+    <father />
+    <children>
+      <num>5</num>
+    </children>
+  </object>
+  <object>
+    <name>mobile phone</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>70</xmin>
+      <ymin>67</ymin>
+      <xmax>160</xmax>
+      <ymax>137</ymax>
+    </bndbox>
+    <index>2</index>
+    <father />
+    <children>
+      <num>3</num>
+      <num>4</num>
+    </children>
+  </object>
+  <object>
+    <name>notebook</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>63</xmin>
+      <ymin>92</ymin>
+      <xmax>186</xmax>
+      <ymax>209</ymax>
+    </bndbox>
+    <index>3</index>
+    <father>
+      <num>2</num>
+    </father>
+    <children>
+      <num>4</num>
+    </children>
+  </object>
+  <object>
+    <name>wrench</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>79</xmin>
+      <ymin>109</ymin>
+      <xmax>151</xmax>
+      <ymax>200</ymax>
+    </bndbox>
+    <index>4</index>
+    <father>
+      <num>2</num>
+      <num>3</num>
+    </father>
+    <children />
+  </object>
+  <object>
+    <name>stapler</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>105</xmin>
+      <ymin>96</ymin>
+      <xmax>143</xmax>
+      <ymax>195</ymax>
+    </bndbox>
+    <index>5</index>
+    <father>
+      <num>1</num>
+    </father>
+    <children />
+  </object>
+</annotation>

@@ -1,0 +1,68 @@
+<annotation>
+  <filename>00010.jpg</filename>
+  <size>
+    <width>320</width>
+    <height>240</height>
+    <depth>3</depth>
+  </size>
+  <object>
+    <name>paper</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>78</xmin>
+      <ymin>80</ymin>
+      <xmax>154</xmax>
+      <ymax>122</ymax>
+    </bndbox>
+    <index>1</index>
+    <father />
+    <children>
+      <num>2</num>
+    </children>
+  </object>
+  <object>
+    <name>watch</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>85</xmin>
+      <ymin>61</ymin>
+      <xmax>169</xmax>
+      <ymax>129</ymax>
+    </bndbox>
+    <index>2</index>
+    <father>
+      <num>1</num>
+    </father>
+    <children>
+      <num>3</num>
+    </children>
+  </object>
+  <object>
+    <name>wrench</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>64</xmin>
+      <ymin>62</ymin>
+      <xmax>158</xmax>
+      <ymax>114</ymax>
+    </bndbox>
+    <index>3</index>
+    <father>
+      <num>2</num>
+    </father>
+    <children />
+  </object>
+  <object>
+    <name>apple</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>182</xmin>
+      <ymin>79</ymin>
+      <xmax>225</xmax>
+      <ymax>122</ymax>
+    </bndbox>
+    <index>4</index>
+    <father />
+    <children />
+  </object>
+</annotation>

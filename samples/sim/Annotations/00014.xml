@@ -1,0 +1,98 @@
+<annotation>
+  <filename>00014.jpg</filename>
+  <size>
+    <width>320</width>
+    <height>240</height>
+    <depth>3</depth>
+  </size>
+  <object>
+    <name>wrist developer</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>79</xmin>
+      <ymin>56</ymin>
+      <xmax>141</xmax>
+      <ymax>97</ymax>
+    </bndbox>
+    <index>1</index>
+    <father />
+    <children>
+      <num>6</num>
+    </children>
+  </object>
+  <object>
+    <name>apple</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>75</xmin>
+      <ymin>125</ymin>
+      <xmax>134</xmax>
+      <ymax>182</ymax>
+    </bndbox>
+    <index>2</index>
+    <father />
+    <children />
+  </object>
+  <object>
+    <name>glasses</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>181</xmin>
+      <ymin>52</ymin>
+      <xmax>280</xmax>
+      <ymax>124</ymax>
+    </bndbox>
+    <index>3</index>
+    <father />
+    <children>
+      <num>4</num>
+    </children>
+  </object>
+  <object>
+    <name>tape</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>190</xmin>
+      <ymin>79</ymin>
+      <xmax>260</xmax>
+      <ymax>147</ymax>
+    </bndbox>
+    <index>4</index>
+    <father>
+      <num>3</num>
+    </father>
+    <children>
+      <num>5</num>
+    </children>
+  </object>
+  <object>
+    <name>badminton</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>208</xmin>
+      <ymin>81</ymin>
+      <xmax>241</xmax>
+      <ymax>133</ymax>
+    </bndbox>
+    <index>5</index>
+    <father>
+      <num>4</num>
+    </father>
+    <children />
+  </object>
+  <object>
+    <name>toothbrush</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>64</xmin>
+      <ymin>46</ymin>
+      <xmax>143</xmax>
+      <ymax>121</ymax>
+    </bndbox>
+    <index>6</index>
+    <father>
+      <num>1</num>
+    </father>
+    <children />
+  </object>
+</annotation>

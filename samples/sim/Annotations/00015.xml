@@ -1,0 +1,80 @@
+<annotation>
+  <filename>00015.jpg</filename>
+  <size>
+    <width>320</width>
+    <height>240</height>
+    <depth>3</depth>
+  </size>
+  <object>
+    <name>badminton</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>159</xmin>
+      <ymin>81</ymin>
+      <xmax>189</xmax>
+      <ymax>101</ymax>
+    </bndbox>
+    <index>1</index>
+    <father />
+    <children>
+      <num>5</num>
+    </children>
+  </object>
+  <object>
+    <name>charger</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>155</xmin>
+      <ymin>96</ymin>
+      <xmax>198</xmax>
+      <ymax>134</ymax>
+    </bndbox>
+    <index>2</index>
+    <father />
+    <children />
+  </object>
+  <object>
+    <name>knife</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>118</xmin>
+      <ymin>51</ymin>
+      <xmax>236</xmax>
+      <ymax>97</ymax>
+    </bndbox>
+    <index>3</index>
+    <father />
+    <children />
+  </object>
+  <object>
+    <name>cans</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>164</xmin>
+      <ymin>1</ymin>
+      <xmax>209</xmax>
+      <ymax>59</ymax>
+    </bndbox>
+    <index>4</index>
+    <father />
+    <children>
+      <num>5</num>
+    </children>
+  </object>
+  <object>
+    <name>headset</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>172</xmin>
+      <ymin>41</ymin>
+      <xmax>277</xmax>
+      <ymax>123</ymax>
+    </bndbox>
+    <index>5</index>
+    <father>
+      <num>1</num>
+      <num>4</num>
+    </father>
+    <children />
+  </object>
+</annotation>

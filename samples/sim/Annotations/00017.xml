@@ -1,0 +1,70 @@
+<annotation>
+  <filename>00017.jpg</filename>
+  <size>
+    <width>320</width>
+    <height>240</height>
+    <depth>3</depth>
+  </size>
+  <object>
+    <name>towel</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>128</xmin>
+      <ymin>106</ymin>
+      <xmax>218</xmax>
+      <ymax>183</ymax>
+    </bndbox>
+    <index>1</index>
+    <father />
+    <children>
+      <num>2</num>
+      <num>4</num>
+    </children>
+  </object>
+  <object>
+    <name>paper</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>126</xmin>
+      <ymin>116</ymin>
+      <xmax>200</xmax>
+      <ymax>179</ymax>
+    </bndbox>
+    <index>2</index>
+    <father>
+      <num>1</num>
+    </father>
+    <children>
+      <num>4</num>
+    </children>
+  </object>
+  <object>
+    <name>shaver</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>69</xmin>
+      <ymin>76</ymin>
+      <xmax>153</xmax>
+      <ymax>120</ymax>
+    </bndbox>
+    <index>3</index>
+    <father />
+    <children />
+  </object>
+  <object>
+    <name>glasses</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>167</xmin>
+      <ymin>103</ymin>
+      <xmax>263</xmax>
+      <ymax>171</ymax>
+    </bndbox>
+    <index>4</index>
+    <father>
+      <num>1</num>
+      <num>2</num>
+    </father>
+    <children />
+  </object>
+</annotation>

@@ -1,0 +1,51 @@
+<annotation>
+  <filename>00018.jpg</filename>
+  <size>
+    <width>320</width>
+    <height>240</height>
+    <depth>3</depth>
+  </size>
+  <object>
+    <name>towel</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>153</xmin>
+      <ymin>42</ymin>
+      <xmax>251</xmax>
+      <ymax>122</ymax>
+    </bndbox>
+    <index>1</index>
+    <father />
+    <children>
+      <num>2</num>
+    </children>
+  </object>
+  <object>
+    <name>knife</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>191</xmin>
+      <ymin>18</ymin>
+      <xmax>273</xmax>
+      <ymax>145</ymax>
+    </bndbox>
+    <index>2</index>
+    <father>
+      <num>1</num>
+    </father>
+    <children />
+  </object>
+  <object>
+    <name>watch</name>
+    <difficult>0</difficult>
+    <bndbox>
+      <xmin>93</xmin>
+      <ymin>104</ymin>
+      <xmax>155</xmax>
+      <ymax>229</ymax>
+    </bndbox>
+    <index>3</index>
+    <father />
+    <children />
+  </object>
+</annotation>

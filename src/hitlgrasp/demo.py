@@ -1,0 +1,86 @@
+"""``hitlgrasp demo``: the most complete thing that works on the bundled sample scenes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+from PIL import Image, ImageDraw
+
+from hitlgrasp.data.checker import DescriptionError, check_description
+from hitlgrasp.data.draw import draw_grasp, render_scene
+from hitlgrasp.data.grasp_dataset import GraspDataset
+from hitlgrasp.data.lvmrd import read_lvmrd
+from hitlgrasp.data.validate import validate_root
+from hitlgrasp.data.vmrd import image_path, list_image_ids, read_scene
+from hitlgrasp.paths import DEFAULT_GRASP_WEIGHTS, SAMPLES
+from hitlgrasp.structures.grasp import matches_any
+
+PREDICTED = (255, 0, 255)
+
+
+def load_default_kgpn():
+    """The committed K-GPN weights, or None when they have not been trained yet."""
+    stem = DEFAULT_GRASP_WEIGHTS["oracle"]
+    if not stem.with_suffix(".json").exists():
+        return None
+    from hitlgrasp.models.grasp_detector.io import load_detector
+
+    return load_detector(stem)
+
+
+def explain_scene(root: Path, image_id: str, out: Path, model, dataset: GraspDataset | None) -> None:
+    scene = read_scene(root, image_id)
+    lvmrd = read_lvmrd(root, image_id)
+    with Image.open(image_path(root, image_id)) as image:
+        canvas = render_scene(image, scene, lvmrd)
+    click.echo(f"scene {root.name}/{image_id}: {', '.join(o.name for o in scene.objects)}")
+    spoken = lvmrd.grasp_descriptions()
+    if not spoken:
+        click.echo("  no collision-free object to describe")
+        return
+    said = spoken[0]
+    click.echo(f"  robot says: '{said.text}'")
+    human = [d for d in lvmrd.descriptions if d.style == "human" and d.grasp]
+    if human:
+        try:
+            result = check_description(human[0].text, scene, lvmrd.graph)
+            free = "collision-free" if result.subject_collision_free else "not collision-free"
+            click.echo(f"  a person types '{human[0].text}': read as {result.parsed.subject} "
+                       f"{result.parsed.relation} {result.parsed.object}; "
+                       f"{'true' if result.true else 'false'} here, subject {free}")
+        except DescriptionError as err:
+            click.echo(f"  a person types '{human[0].text}': not understood ({err})")
+    if model is not None and dataset is not None:
+        sample = dataset[dataset.ids.index(image_id)]
+        pos = [int(i) for i in sample.object_index].index(said.subject)
+        top = model.predict(sample.image[None], [sample.object_boxes[pos]], top=1)[0]
+        if top:
+            best = top[0]
+            truths = scene.grasps_of(said.subject)
+            verdict = "correct" if matches_any(best.grasp, truths) else "not matching a labelled grasp"
+            g = best.grasp
+            click.echo(f"  K-GPN grasp on the {scene.object(said.subject).name} (k = its labelled box): "
+                       f"x {g.x:.0f} y {g.y:.0f} theta {g.theta:.0f} w {g.w:.0f} h {g.h:.0f}, "
+                       f"score {best.score:.2f}, {verdict}")
+            draw_grasp(ImageDraw.Draw(canvas), g, PREDICTED)
+    picture = out / f"{root.name}_{image_id}.png"
+    canvas.save(picture)
+    click.echo(f"  drawn: {picture}")
+
+
+def run_demo(out: Path) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    for domain in ("sim", "real"):
+        report = validate_root(SAMPLES / domain)
+        status = "valid" if report.ok else f"INVALID ({len(report.problems)} problems)"
+        click.echo(f"sample {domain}: {report.summary()} - {status}")
+    model = load_default_kgpn()
+    root = SAMPLES / "sim"
+    dataset = GraspDataset(root, None, model.config.width, model.config.height) if model else None
+    if model is None:
+        click.echo("no trained grasp weights in weights/ yet: showing labels and language only")
+    for image_id in list_image_ids(root)[:3]:
+        explain_scene(root, image_id, out, model, dataset)
+    click.echo(f"labels drawn in colour per object (grasps green = surface, red = covered); "
+               f"the detector's grasp in magenta. Pictures in {out}/")

@@ -1,0 +1,1 @@
+"""The shared training engine: resumable checkpoints, progress, validation, seeding, torchrun DDP."""

@@ -1,0 +1,169 @@
+"""One training loop for every model: seeded, resumable, with progress, validation and torchrun DDP.
+
+A model plugs in through a :class:`TrainingTask`; checkpoints go to ``OUT/last``
+(resumed automatically) and ``OUT/best`` (highest validation metric).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+from typing import Any, Protocol
+
+import torch
+from torch import Tensor, nn
+from torch.nn.parallel import DistributedDataParallel
+from tqdm import tqdm
+
+from hitlgrasp.engine import distributed
+from hitlgrasp.engine.checkpoint import load_checkpoint, paths, save_checkpoint
+
+
+@dataclass
+class TrainSettings:
+    epochs: int = 8
+    batch_size: int = 4
+    lr: float = 1e-3
+    weight_decay: float = 1e-4
+    warmup_steps: int = 100
+    seed: int = 0
+    grad_clip: float = 10.0
+    max_minutes: float | None = None  # stop (and checkpoint) once this much training time is spent
+    checkpoint_minutes: float = 5.0
+    limit_batches: int | None = None  # per epoch, for smoke runs
+
+    @classmethod
+    def from_json(cls, data: dict) -> TrainSettings:
+        known = {f.name for f in fields(cls)}
+        unknown = set(data) - known
+        if unknown:
+            raise ValueError(f"unknown training settings: {', '.join(sorted(unknown))}")
+        return cls(**data)
+
+
+class TrainingTask(Protocol):
+    name: str
+    metric: str
+
+    def build_model(self) -> nn.Module: ...
+
+    def model_config(self) -> dict: ...
+
+    def batch_loss(self, model: nn.Module, batch: list[Any], generator: torch.Generator) -> dict[str, Tensor]: ...
+
+    def validate(self, model: nn.Module) -> dict[str, float]: ...
+
+
+def learning_rate(settings: TrainSettings, step: int, total: int, elapsed_s: float = 0.0) -> float:
+    """Linear warm-up, then cosine decay to a tenth, finishing at the last step or at the time budget."""
+    if step < settings.warmup_steps:
+        return settings.lr * (step + 1) / settings.warmup_steps
+    progress = (step - settings.warmup_steps) / max(1, total - settings.warmup_steps)
+    if settings.max_minutes:
+        progress = max(progress, elapsed_s / (settings.max_minutes * 60))
+    progress = min(1.0, progress)
+    return settings.lr * (0.1 + 0.9 * 0.5 * (1 + math.cos(math.pi * progress)))
+
+
+def epoch_order(size: int, seed: int, epoch: int, world: int, rank: int, batch_size: int) -> list[list[int]]:
+    """This rank's batches for one epoch; every rank gets the same number."""
+    gen = torch.Generator().manual_seed(seed * 1000 + epoch)
+    order = torch.randperm(size, generator=gen).tolist()
+    per_rank = (size // (world * batch_size)) * batch_size
+    if per_rank == 0:
+        per_rank = max(1, size // world)
+    mine = order[rank::world][:per_rank]
+    return [mine[i:i + batch_size] for i in range(0, len(mine), batch_size)]
+
+
+class Trainer:
+    def __init__(self, task: TrainingTask, train_set: Any, out: Path, settings: TrainSettings,
+                 progress: bool = True):
+        self.task, self.train_set, self.out, self.settings = task, train_set, Path(out), settings
+        self.progress = progress
+
+    def _info(self, epoch: int, step_in_epoch: int, global_step: int, seconds: float, best: float | None,
+              history: list[dict]) -> dict:
+        return {"task": self.task.name, "model_config": self.task.model_config(), "train": asdict(self.settings),
+                "epoch": epoch, "step_in_epoch": step_in_epoch, "global_step": global_step,
+                "train_seconds": seconds, "best_metric": best, "metric": self.task.metric, "history": history}
+
+    def fit(self) -> dict:
+        distributed.setup()
+        world, rank = distributed.world_size(), distributed.rank()
+        s = self.settings
+        torch.manual_seed(s.seed)
+        model = self.task.build_model()
+        optimizer = torch.optim.AdamW(model.parameters(), lr=s.lr, weight_decay=s.weight_decay)
+        generator = torch.Generator().manual_seed(s.seed * 7919 + rank)
+        epoch, step_in_epoch, global_step, seconds, best, history = 0, 0, 0, 0.0, None, []
+        last = self.out / "last"
+        if paths(last)[1].exists():
+            info = load_checkpoint(last, model, optimizer, generator if world == 1 else None)
+            epoch, step_in_epoch, global_step = info["epoch"], info["step_in_epoch"], info["global_step"]
+            seconds, best, history = info["train_seconds"], info["best_metric"], info["history"]
+            if distributed.is_main() and self.progress:
+                print(f"resuming {self.task.name} from {last} at epoch {epoch + 1}, step {step_in_epoch}")
+        wrapped = DistributedDataParallel(model) if world > 1 else model
+        batches_per_epoch = len(epoch_order(len(self.train_set), s.seed, 0, world, rank, s.batch_size))
+        if s.limit_batches:
+            batches_per_epoch = min(batches_per_epoch, s.limit_batches)
+        total = batches_per_epoch * s.epochs
+        start, last_save, stopped = time.monotonic(), time.monotonic(), False
+        shown_loss = float("nan")
+        while epoch < s.epochs and not stopped:
+            model.train()
+            batches = epoch_order(len(self.train_set), s.seed, epoch, world, rank, s.batch_size)[:batches_per_epoch]
+            bar = tqdm(total=len(batches), initial=step_in_epoch, desc=f"{self.task.name} epoch {epoch + 1}/{s.epochs}",
+                       disable=not (self.progress and distributed.is_main()), leave=False)
+            for indices in batches[step_in_epoch:]:
+                for group in optimizer.param_groups:
+                    group["lr"] = learning_rate(s, global_step, total, seconds + time.monotonic() - start)
+                losses = self.task.batch_loss(wrapped, [self.train_set[i] for i in indices], generator)
+                loss = sum(losses.values())
+                shown_loss = float(loss.detach())
+                optimizer.zero_grad(set_to_none=True)
+                loss.backward()
+                torch.nn.utils.clip_grad_norm_(model.parameters(), s.grad_clip)
+                optimizer.step()
+                global_step += 1
+                step_in_epoch += 1
+                bar.update()
+                bar.set_postfix(loss=f"{shown_loss:.3f}")
+                elapsed = seconds + time.monotonic() - start
+                if s.max_minutes is not None and elapsed >= s.max_minutes * 60:
+                    stopped = True
+                if distributed.is_main() and (stopped or time.monotonic() - last_save >= s.checkpoint_minutes * 60):
+                    save_checkpoint(last, model, self._info(epoch, step_in_epoch, global_step, elapsed, best,
+                                                            history), optimizer, generator)
+                    last_save = time.monotonic()
+                if stopped:
+                    break
+            bar.close()
+            finished_epoch = step_in_epoch >= len(batches)
+            if finished_epoch:
+                epoch, step_in_epoch = epoch + 1, 0
+            elapsed = seconds + time.monotonic() - start
+            if distributed.is_main():  # validate after every epoch, and when the time budget stops training
+                model.eval()
+                metrics = self.task.validate(model)
+                value = metrics.get(self.task.metric)
+                history.append({"epoch": epoch, "step_in_epoch": step_in_epoch, "train_seconds": round(elapsed, 1),
+                                "loss": shown_loss, **metrics})
+                if self.progress:
+                    shown = ", ".join(f"{k} {v:.1f}" for k, v in metrics.items())
+                    print(f"{self.task.name} epoch {epoch}: loss {shown_loss:.3f}; {shown} ({elapsed / 60:.1f} min)")
+                improved = value is not None and (best is None or value > best)
+                if improved:
+                    best = value
+                info = self._info(epoch, step_in_epoch, global_step, elapsed, best, history)
+                save_checkpoint(last, model, info, optimizer, generator)
+                if improved or not paths(self.out / "best")[0].exists():
+                    save_checkpoint(self.out / "best", model, info)
+                last_save = time.monotonic()
+            distributed.barrier()
+        distributed.barrier()
+        distributed.teardown()
+        return self._info(epoch, step_in_epoch, global_step, seconds + time.monotonic() - start, best, history)

@@ -1,0 +1,78 @@
+"""R@k / P@k of the grasp detector in oracle (ground-truth k) or end2end (no k) mode."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import torch
+from tqdm import tqdm
+
+from hitlgrasp.data.grasp_dataset import GraspSample
+from hitlgrasp.evaluation.metrics import recall_precision
+from hitlgrasp.models.grasp_detector import GraspDetector
+from hitlgrasp.structures.grasp import Grasp
+
+MODES = ("oracle", "end2end")
+
+
+@dataclass
+class GraspQuery:
+    """What one image asks of the detector and what counts as correct."""
+
+    k: torch.Tensor | None
+    truths: list[Grasp]
+
+
+def oracle_target(sample: GraspSample) -> int | None:
+    """Position (in sample.object_*) of the lowest-index collision-free object that has grasps."""
+    with_grasps = set(sample.targets["object"].tolist())
+    for pos in torch.argsort(sample.object_index).tolist():
+        if sample.collision_free[pos] and int(sample.object_index[pos]) in with_grasps:
+            return pos
+    return None
+
+
+def make_query(sample: GraspSample, mode: str) -> GraspQuery | None:
+    """oracle: k = that object's box, correct = its grasps; end2end: correct = any collision-free object's grasps."""
+    objects = sample.targets["object"].tolist()
+    if mode == "oracle":
+        pos = oracle_target(sample)
+        if pos is None:
+            return None
+        index = int(sample.object_index[pos])
+        return GraspQuery(sample.object_boxes[pos], [g for g, o in zip(sample.grasps, objects) if o == index])
+    if mode == "end2end":
+        free = {int(i) for i, f in zip(sample.object_index, sample.collision_free) if f}
+        truths = [g for g, o in zip(sample.grasps, objects) if o in free]
+        return GraspQuery(None, truths) if truths else None
+    raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+
+
+def evaluate_grasps(model: GraspDetector, samples: Iterable[GraspSample], mode: str, batch_size: int = 8,
+                    progress: bool = False, total: int | None = None) -> dict[str, float]:
+    """Percentages R@1..10 and P@1..10, plus ``images`` scored and ``skipped`` (no valid target)."""
+    model.eval()
+    predictions, truths, skipped, batch = [], [], 0, []
+
+    def flush() -> None:
+        images = torch.stack([s.image for s, _ in batch])
+        ks = [q.k for _, q in batch] if mode == "oracle" else None
+        for ranked, (_, query) in zip(model.predict(images, ks, top=10), batch):
+            predictions.append([p.grasp for p in ranked])
+            truths.append(query.truths)
+        batch.clear()
+
+    for sample in tqdm(samples, total=total, desc=f"eval {mode}", disable=not progress, leave=False):
+        query = make_query(sample, mode)
+        if query is None:
+            skipped += 1
+            continue
+        batch.append((sample, query))
+        if len(batch) == batch_size:
+            flush()
+    if batch:
+        flush()
+    if not predictions:
+        raise ValueError("no image in this split has a collision-free object with grasps")
+    return {**recall_precision(predictions, truths), "images": float(len(predictions)), "skipped": float(skipped)}

@@ -1,0 +1,53 @@
+"""Configuration of the grasp detector: one JSON file per trained model."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+
+
+@dataclass
+class GraspDetectorConfig:
+    """``use_k`` selects K-GPN (conditioned on a grounded box) or End2End MultiGrasp."""
+
+    backbone: str = "compact"  # compact | resnet50 | resnet101
+    backbone_weights: str | None = None  # a local file; nothing is fetched
+    width: int = 320
+    height: int = 240
+    channels: tuple[int, ...] = (24, 48, 96)
+    use_k: bool = True
+    surface_head: bool = True
+    anchor_sizes: tuple[int, ...] = (10, 16, 24, 36, 52)
+    anchor_ratios: tuple[float, ...] = (0.15, 0.3, 0.5)
+    rpn_batch_per_image: int = 256
+    rpn_pre_nms_train: int = 1000
+    rpn_post_nms_train: int = 300
+    rpn_pre_nms_test: int = 400
+    rpn_post_nms_test: int = 100
+    rpn_nms: float = 0.7
+    roi_positives: int = 128
+    roi_negatives: int = 128
+    roi_size: int = 7
+    head_dim: int = 256
+    detections_per_image: int = 20
+    output_nms: float = 0.3
+    tiou_threshold: float = 0.5
+    iou_threshold: float = 0.5
+    extra: dict = field(default_factory=dict)
+
+    def to_json(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_json(cls, data: dict) -> GraspDetectorConfig:
+        known = {f.name for f in fields(cls)}
+        unknown = set(data) - known
+        if unknown:
+            raise ValueError(f"unknown grasp detector config keys: {', '.join(sorted(unknown))}")
+        values = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
+        return cls(**values)
+
+    @classmethod
+    def load(cls, path: Path) -> GraspDetectorConfig:
+        return cls.from_json(json.loads(Path(path).read_text()))

@@ -1,0 +1,53 @@
+"""The grasp detector as a :class:`~hitlgrasp.engine.trainer.TrainingTask`."""
+
+from __future__ import annotations
+
+from itertools import islice
+
+import torch
+from torch import Tensor, nn
+
+from hitlgrasp.data.grasp_dataset import GraspDataset, GraspSample
+from hitlgrasp.evaluation.grasp_eval import evaluate_grasps
+from hitlgrasp.models.grasp_detector.config import GraspDetectorConfig
+from hitlgrasp.models.grasp_detector.model import GraspDetector
+
+
+def choose_k(sample: GraspSample, generator: torch.Generator) -> Tensor | None:
+    """The grounded box during training: a random collision-free object with grasps (any object if none)."""
+    with_grasps = set(sample.targets["object"].tolist())
+    candidates = [p for p in range(len(sample.object_index)) if int(sample.object_index[p]) in with_grasps]
+    free = [p for p in candidates if sample.collision_free[p]]
+    pool = free or candidates
+    if not pool:
+        return None
+    return sample.object_boxes[pool[int(torch.randint(len(pool), (1,), generator=generator))]]
+
+
+class GraspTask:
+    name = "grasp"
+
+    def __init__(self, config: GraspDetectorConfig, val_set: GraspDataset | None, val_images: int = 100):
+        self.config, self.val_set, self.val_images = config, val_set, val_images
+        self.metric = "R@1"
+
+    def build_model(self) -> nn.Module:
+        return GraspDetector(self.config)
+
+    def model_config(self) -> dict:
+        return self.config.to_json()
+
+    def batch_loss(self, model: nn.Module, batch: list[GraspSample], generator: torch.Generator) -> dict[str, Tensor]:
+        images = torch.stack([s.image for s in batch])
+        targets = [s.targets for s in batch]
+        ks = [choose_k(s, generator) for s in batch] if self.config.use_k else None
+        return model(images, targets, ks, generator)
+
+    def validate(self, model: nn.Module) -> dict[str, float]:
+        if self.val_set is None or len(self.val_set) == 0:
+            return {}
+        mode = "oracle" if self.config.use_k else "end2end"
+        count = min(self.val_images, len(self.val_set))
+        samples = (self.val_set[i] for i in range(count))
+        metrics = evaluate_grasps(model, islice(samples, count), mode)
+        return {k: metrics[k] for k in ("R@1", "R@5", "P@1")}

@@ -1,0 +1,62 @@
+import pytest
+
+from hitlgrasp.data.grasp_dataset import GraspDataset
+from hitlgrasp.evaluation.grasp_eval import evaluate_grasps, make_query, oracle_target
+from hitlgrasp.models.grasp_detector.model import GraspPrediction
+from hitlgrasp.structures.grasp import Grasp
+from tiny import SAMPLE_SIM, tiny_config
+
+
+@pytest.fixture(scope="module")
+def samples():
+    cfg = tiny_config()
+    data = GraspDataset(SAMPLE_SIM, None, cfg.width, cfg.height)
+    return [data[i] for i in range(len(data))]
+
+
+class Replay:
+    """A stand-in detector that returns the ground truth of the k object (or nothing useful)."""
+
+    def __init__(self, samples, perfect: bool):
+        self.by_k = {}
+        for s in samples:
+            pos = oracle_target(s)
+            if pos is not None:
+                index = int(s.object_index[pos])
+                self.by_k[tuple(s.object_boxes[pos].tolist())] = [
+                    g for g, o in zip(s.grasps, s.targets["object"].tolist()) if o == index]
+        self.perfect = perfect
+
+    def eval(self):
+        return self
+
+    def predict(self, images, ks, top=10):
+        out = []
+        for k in ks:
+            grasps = self.by_k[tuple(k.tolist())] if self.perfect else [Grasp(1, 1, 0, 3, 3)]
+            out.append([GraspPrediction(g, 1.0, 1.0, 1.0) for g in grasps[:top]])
+        return out
+
+
+def test_oracle_query_targets_a_collision_free_object(samples):
+    for s in samples:
+        query = make_query(s, "oracle")
+        if query is None:
+            continue
+        pos = oracle_target(s)
+        assert bool(s.collision_free[pos]) and query.truths
+
+
+def test_end2end_truths_are_surface_grasps(samples):
+    for s in samples:
+        query = make_query(s, "end2end")
+        if query is not None:
+            surface = [g for g, f in zip(s.grasps, s.targets["surface"].tolist()) if f]
+            assert query.truths == surface
+
+
+def test_perfect_and_useless_detectors(samples):
+    perfect = evaluate_grasps(Replay(samples, True), samples, "oracle")
+    assert perfect["R@1"] == 100.0 and perfect["images"] > 10
+    useless = evaluate_grasps(Replay(samples, False), samples, "oracle")
+    assert useless["R@1"] == 0.0 and useless["P@10"] == 0.0

@@ -1,0 +1,23 @@
+"""Tiny model and training settings so that tests run in seconds on 2 cores."""
+
+from __future__ import annotations
+
+from hitlgrasp.engine.trainer import TrainSettings
+from hitlgrasp.models.grasp_detector import GraspDetectorConfig
+from hitlgrasp.paths import SAMPLES
+
+SAMPLE_SIM = SAMPLES / "sim"
+
+
+def tiny_config(**overrides) -> GraspDetectorConfig:
+    values = dict(width=96, height=72, channels=(8, 8, 16), head_dim=32, roi_size=4, anchor_sizes=(4, 8, 14),
+                  anchor_ratios=(0.3, 0.5), rpn_batch_per_image=64, rpn_pre_nms_train=200, rpn_post_nms_train=50,
+                  rpn_pre_nms_test=100, rpn_post_nms_test=30, roi_positives=16, roi_negatives=16)
+    values.update(overrides)
+    return GraspDetectorConfig(**values)
+
+
+def tiny_settings(**overrides) -> TrainSettings:
+    values = dict(epochs=1, batch_size=2, lr=1e-3, warmup_steps=2, limit_batches=2, checkpoint_minutes=60)
+    values.update(overrides)
+    return TrainSettings(**values)
