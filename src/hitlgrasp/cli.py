@@ -69,18 +69,10 @@ def generate_command(out: Path, scenes: int, seed: int, domain: str, workers: in
     from hitlgrasp.data.synth.generate import GenerateOptions, generate
 
     width, height = parse_size(image_size)
-    meta = out / "Meta"
-    if meta.is_dir():
-        first = next(iter(sorted(meta.glob("*.json"))), None)
-        if first is not None:
-            import json
-
-            existing = json.loads(first.read_text())
-            size = existing["camera"]["intrinsics"]
-            if existing.get("domain") != domain or (size["width"], size["height"]) != (width, height):
-                fail(f"{out} already holds {existing.get('domain')} scenes of {size['width']}x{size['height']}; "
-                     f"use another --out to generate {domain} scenes of {width}x{height}")
-    ids = generate(GenerateOptions(out, scenes, seed, domain, width, height), workers=workers)
+    try:
+        ids = generate(GenerateOptions(out, scenes, seed, domain, width, height), workers=workers)
+    except ValueError as err:
+        fail(str(err))
     click.echo(f"{len(ids)} {domain} scenes in {out}")
 
 

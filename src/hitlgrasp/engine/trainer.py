@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -17,6 +17,7 @@ from torch import Tensor, nn
 from torch.nn.parallel import DistributedDataParallel
 from tqdm import tqdm
 
+from hitlgrasp.configuration import dataclass_from_json
 from hitlgrasp.engine import distributed
 from hitlgrasp.engine.checkpoint import load_checkpoint, paths, save_checkpoint
 
@@ -36,11 +37,7 @@ class TrainSettings:
 
     @classmethod
     def from_json(cls, data: dict) -> TrainSettings:
-        known = {f.name for f in fields(cls)}
-        unknown = set(data) - known
-        if unknown:
-            raise ValueError(f"unknown training settings: {', '.join(sorted(unknown))}")
-        return cls(**data)
+        return dataclass_from_json(cls, data, "training settings")
 
 
 class TrainingTask(Protocol):

@@ -81,3 +81,10 @@ def test_other_seed_and_real_domain_differ(generated: Path, tmp_path: Path):
     assert not filecmp.cmp(generated / "JPEGImages" / "00001.jpg", other / "JPEGImages" / "00001.jpg", shallow=False)
     real = run(tmp_path / "r", scenes=1, domain="real")
     assert validate_root(real).ok
+
+
+def test_resume_into_a_folder_of_other_scenes_is_refused(generated: Path):
+    with pytest.raises(ValueError, match="already holds sim scenes"):
+        run(generated, domain="real")
+    with pytest.raises(ValueError, match="seed 5"):
+        run(generated, seed=9)

@@ -74,7 +74,7 @@ def generate_one(options: GenerateOptions, n: int) -> tuple[str, int]:
         scene, index_seg, meta = annotate(sim, image_id, rng)
         if len(scene.objects) >= MIN_OBJECTS:
             break
-    meta["domain"] = options.domain
+    meta["domain"], meta["seed"] = options.domain, options.seed
     out = options.out
     _atomic_write(out / IMAGES / f"{image_id}.jpg",
                   lambda p: Image.fromarray(sim.rgb).save(p, "JPEG", quality=JPEG_QUALITY))
@@ -96,10 +96,25 @@ def _run(args: tuple[GenerateOptions, int]) -> tuple[str, int]:
     return generate_one(*args)
 
 
+def check_resumable(options: GenerateOptions) -> None:
+    """A resumed folder must hold the same domain, size and seed, or the set would mix two kinds of scene."""
+    first = next(iter(sorted((options.out / META).glob("*.json"))), None)
+    if first is None:
+        return
+    meta = json.loads(first.read_text())
+    size = meta["camera"]["intrinsics"]
+    held = (meta.get("domain"), int(size["width"]), int(size["height"]), meta.get("seed"))
+    wanted = (options.domain, options.width, options.height, options.seed)
+    if held != wanted:
+        raise ValueError(f"{options.out} already holds {held[0]} scenes of {held[1]}x{held[2]} from seed {held[3]}; "
+                         f"use another --out for {wanted[0]} scenes of {wanted[1]}x{wanted[2]} from seed {wanted[3]}")
+
+
 def generate(options: GenerateOptions, workers: int = 1, progress: bool = True) -> list[str]:
     """Write every missing scene, then the split files over all scenes; returns all ids."""
     if options.domain not in DOMAINS:
         raise ValueError(f"unknown domain {options.domain!r}; choose from {', '.join(DOMAINS)}")
+    check_resumable(options)
     options.out.mkdir(parents=True, exist_ok=True)
     todo = [n for n in range(options.scenes) if not scene_done(options.out, options.image_id(n))]
     bar = tqdm(total=options.scenes, initial=options.scenes - len(todo), desc=f"generate {options.domain}",

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
+
+from hitlgrasp.configuration import dataclass_from_json
 
 
 @dataclass
@@ -18,8 +20,10 @@ class GraspDetectorConfig:
     channels: tuple[int, ...] = (24, 48, 96)
     use_k: bool = True
     surface_head: bool = True
-    anchor_sizes: tuple[int, ...] = (10, 16, 24, 36, 52)
-    anchor_ratios: tuple[float, ...] = (0.15, 0.3, 0.5)
+    # grasp boxes at 320x240: sqrt(w*h) 12..29 px, h/w 0.2..0.9 (5th to 95th percentile of generated scenes)
+    anchor_sizes: tuple[int, ...] = (11, 15, 20, 27, 36)
+    anchor_ratios: tuple[float, ...] = (0.25, 0.45, 0.8)
+    roi_context: float = 1.2  # pool a square of this many times the box's longer side
     rpn_batch_per_image: int = 256
     rpn_pre_nms_train: int = 1000
     rpn_post_nms_train: int = 300
@@ -34,19 +38,14 @@ class GraspDetectorConfig:
     output_nms: float = 0.3
     tiou_threshold: float = 0.5
     iou_threshold: float = 0.5
-    extra: dict = field(default_factory=dict)
+    extra: dict = field(default_factory=dict)  # free-form notes carried with a trained model
 
     def to_json(self) -> dict:
         return asdict(self)
 
     @classmethod
     def from_json(cls, data: dict) -> GraspDetectorConfig:
-        known = {f.name for f in fields(cls)}
-        unknown = set(data) - known
-        if unknown:
-            raise ValueError(f"unknown grasp detector config keys: {', '.join(sorted(unknown))}")
-        values = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
-        return cls(**values)
+        return dataclass_from_json(cls, data, "grasp detector config keys")
 
     @classmethod
     def load(cls, path: Path) -> GraspDetectorConfig:

@@ -12,11 +12,17 @@ from hitlgrasp.models.grasp_detector.kgpn import tiou
 from hitlgrasp.structures.grasp import NUM_ANGLE_CLASSES
 
 
+def square_context(boxes: Tensor, context: float) -> Tensor:
+    centre = (boxes[:, :2] + boxes[:, 2:]) / 2
+    half = (boxes[:, 2:] - boxes[:, :2]).max(dim=1, keepdim=True).values * (context / 2)
+    return torch.cat([centre - half, centre + half], dim=1)
+
+
 class GraspRoIHead(nn.Module):
     def __init__(self, c5: nn.Module, roi_size: int, stride: int, positives: int, negatives: int,
-                 iou_threshold: float, tiou_threshold: float, surface_head: bool):
+                 iou_threshold: float, tiou_threshold: float, surface_head: bool, context: float = 1.2):
         super().__init__()
-        self.c5, self.roi_size, self.scale = c5, roi_size, 1.0 / stride
+        self.c5, self.roi_size, self.scale, self.context = c5, roi_size, 1.0 / stride, context
         self.positives, self.negatives = positives, negatives
         self.tiou_threshold = tiou_threshold
         self.matcher = Matcher(iou_threshold, iou_threshold, allow_low_quality_matches=False)
@@ -26,7 +32,9 @@ class GraspRoIHead(nn.Module):
         self.surface = nn.Linear(c5.out_dim, 1) if surface_head else None
 
     def features(self, fmap: Tensor, proposals: list[Tensor]) -> Tensor:
-        pooled = roi_align(fmap, proposals, self.roi_size, spatial_scale=self.scale, sampling_ratio=2, aligned=True)
+        """Pool a square around each proposal: its box is unrotated, the grasp may stand at any angle."""
+        squares = [square_context(p, self.context) for p in proposals]
+        pooled = roi_align(fmap, squares, self.roi_size, spatial_scale=self.scale, sampling_ratio=2, aligned=True)
         return self.c5(pooled)
 
     def sample(self, proposals: list[Tensor], targets: list[dict[str, Tensor]], generator: torch.Generator | None):
