@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
+from typing import NoReturn
 
 import click
 
 from hitlgrasp.data.vmrd import DatasetError
 
 
-def fail(lines: list[str] | str, code: int = 1) -> None:
+def fail(lines: list[str] | str, code: int = 1) -> NoReturn:
+    """Print a user error (one line per problem) and exit non-zero, never with a traceback."""
     for line in [lines] if isinstance(lines, str) else lines:
         click.echo(line, err=True)
     sys.exit(code)
@@ -43,7 +45,8 @@ def build_lvmrd_command(vmrd_root: Path, out: Path, seed: int) -> None:
         click.echo(f"dropped: {problem}", err=True)
     if not report.built:
         fail("no scene could be built")
-    click.echo(f"built {len(report.built)} scenes into {out} ({len(report.dropped)} problems, scenes dropped)")
+    click.echo(f"built {len(report.built)} scenes into {out}; dropped {len(report.dropped_ids)} "
+               f"scenes with problems (listed above)")
 
 
 def parse_size(text: str) -> tuple[int, int]:

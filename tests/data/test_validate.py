@@ -59,7 +59,7 @@ def test_build_lvmrd_then_validate(vmrd_root: Path, tmp_path: Path):
     write_vmrd_root(vmrd_root, PAPER_EXAMPLE_XML.replace("<name>apple</name>", "<name>spaceship</name>"),
                     image_id="00002")
     report = build_lvmrd_root(vmrd_root, tmp_path / "lvmrd", progress=False)
-    assert report.built == ["00001"] and report.dropped  # the bad scene is dropped, reported
+    assert report.built == ["00001"] and report.dropped_ids == ["00002"] and report.dropped  # dropped, reported
     check = validate_root(tmp_path / "lvmrd")
     assert check.ok, check.problems
     assert check.descriptions > 0

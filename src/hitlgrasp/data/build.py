@@ -18,6 +18,7 @@ from hitlgrasp.data.vmrd import DatasetError, Problem, image_path, list_image_id
 class BuildReport:
     built: list[str] = field(default_factory=list)
     dropped: list[Problem] = field(default_factory=list)
+    dropped_ids: list[str] = field(default_factory=list)
 
 
 def build_lvmrd_root(vmrd_root: Path, out: Path, seed: int = 0, progress: bool = True) -> BuildReport:
@@ -32,10 +33,12 @@ def build_lvmrd_root(vmrd_root: Path, out: Path, seed: int = 0, progress: bool =
             scene = read_scene(vmrd_root, image_id)
         except DatasetError as err:
             report.dropped.extend(err.problems)
+            report.dropped_ids.append(image_id)
             continue
         problems = check_scene(vmrd_root, scene)
         if problems:
             report.dropped.extend(problems)
+            report.dropped_ids.append(image_id)
             continue
         write_scene(out, scene)
         target = image_path(out, image_id)

@@ -8,7 +8,7 @@ from PIL import Image, ImageDraw
 
 from hitlgrasp.data.lvmrd import LvmrdAnnotation
 from hitlgrasp.structures.grasp import Grasp
-from hitlgrasp.structures.scene import Scene
+from hitlgrasp.structures.scene import Scene, rests_on_pairs
 
 PALETTE = ((230, 25, 75), (60, 180, 75), (255, 225, 25), (0, 130, 200), (245, 130, 48),
            (145, 30, 180), (70, 240, 240), (240, 50, 230), (210, 245, 60), (0, 128, 128))
@@ -38,8 +38,7 @@ def render_scene(image: Image.Image, scene: Scene, lvmrd: LvmrdAnnotation | None
         for grasp in scene.grasps_of(obj.index)[:max_grasps_per_object]:
             draw_grasp(draw, grasp, SURFACE_FALSE if obj.index in covered else SURFACE_TRUE)
     if lvmrd:
-        direct = {(u, low) for u, low in lvmrd.graph.on}
-        for upper, lower in sorted(direct):
+        for upper, lower in sorted(rests_on_pairs(scene.objects)):  # direct contacts as lines, dot on the lower
             a, b = scene.object(upper).centre, scene.object(lower).centre
             draw.line([a, b], fill=(255, 255, 255), width=1)
             draw.ellipse([b[0] - 3, b[1] - 3, b[0] + 3, b[1] + 3], fill=(255, 255, 255))
