@@ -17,6 +17,7 @@ from hitlgrasp.paths import DEFAULT_GRASP_WEIGHTS, SAMPLES
 from hitlgrasp.structures.grasp import matches_any
 
 PREDICTED = (255, 0, 255)
+RELATION_TEXT = {"on": "on", "under": "under", "left": "left of", "right": "right of"}
 
 
 def load_default_kgpn():
@@ -47,7 +48,7 @@ def explain_scene(root: Path, image_id: str, out: Path, model, dataset: GraspDat
             result = check_description(human[0].text, scene, lvmrd.graph)
             free = "collision-free" if result.subject_collision_free else "not collision-free"
             click.echo(f"  a person types '{human[0].text}': read as {result.parsed.subject} "
-                       f"{result.parsed.relation} {result.parsed.object}; "
+                       f"{RELATION_TEXT[result.parsed.relation]} {result.parsed.object}; "
                        f"{'true' if result.true else 'false'} here, subject {free}")
         except DescriptionError as err:
             click.echo(f"  a person types '{human[0].text}': not understood ({err})")
