@@ -137,8 +137,6 @@ def evaluate() -> None:
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 def train_grasp_command(data_root: Path, config_file: Path | None, out: Path, quiet: bool) -> None:
     """Train the K-GPN grasp detector (or End2End with "use_k": false)."""
-    import torch
-
     from hitlgrasp.data.grasp_dataset import GraspDataset
     from hitlgrasp.engine.trainer import Trainer, TrainSettings
     from hitlgrasp.models.grasp_detector import GraspDetectorConfig
@@ -157,7 +155,6 @@ def train_grasp_command(data_root: Path, config_file: Path | None, out: Path, qu
         fail([str(p) for p in err.problems])
     if len(train_set) == 0:
         fail(f"{data_root}: the train split is empty")
-    torch.set_num_threads(max(1, torch.get_num_threads()))
     info = Trainer(GraspTask(config, val_set), train_set, out, settings, progress=not quiet).fit()
     click.echo(f"trained {info['global_step']} steps in {info['train_seconds'] / 60:.1f} min; "
                f"best {info['metric']} {info['best_metric']}; checkpoints in {out}")
@@ -179,6 +176,7 @@ def eval_grasp_command(data_root: Path, split: str, checkpoint: Path | None, mod
     from hitlgrasp.data.grasp_dataset import GraspDataset
     from hitlgrasp.engine.checkpoint import CheckpointError
     from hitlgrasp.evaluation.grasp_eval import evaluate_grasps
+    from hitlgrasp.evaluation.metrics import KS
     from hitlgrasp.models.grasp_detector.io import load_detector
     from hitlgrasp.paths import DEFAULT_GRASP_WEIGHTS
 
@@ -197,7 +195,7 @@ def eval_grasp_command(data_root: Path, split: str, checkpoint: Path | None, mod
         metrics = evaluate_grasps(model, (dataset[i] for i in range(count)), mode, progress=True, total=count)
     except ValueError as err:
         fail(str(err))
-    keys = [f"R@{k}" for k in (1, 3, 5, 10)] + [f"P@{k}" for k in (1, 3, 5, 10)]
+    keys = [f"R@{k}" for k in KS] + [f"P@{k}" for k in KS]
     click.echo(f"{mode} on {data_root} {split}: {int(metrics['images'])} images "
                f"({int(metrics['skipped'])} without a collision-free object with grasps)")
     click.echo("  ".join(f"{k} {metrics[k]:.1f}" for k in keys))

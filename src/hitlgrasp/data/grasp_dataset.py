@@ -27,6 +27,11 @@ class GraspSample:
     grasps: list[Grasp]  # ground truth, in the same order as targets
     scene: Scene
 
+    def positions_with_grasps(self) -> list[int]:
+        """Positions (into object_*) of the objects that have at least one ground-truth grasp."""
+        with_grasps = set(self.targets["object"].tolist())
+        return [p for p in range(len(self.object_index)) if int(self.object_index[p]) in with_grasps]
+
 
 def grasp_targets(grasps: list[Grasp], surface: list[bool], objects: list[int]) -> dict[str, torch.Tensor]:
     boxes = torch.tensor([g.axis_aligned_box() for g in grasps], dtype=torch.float32).reshape(-1, 4)

@@ -26,11 +26,8 @@ class GraspQuery:
 
 def oracle_target(sample: GraspSample) -> int | None:
     """Position (in sample.object_*) of the lowest-index collision-free object that has grasps."""
-    with_grasps = set(sample.targets["object"].tolist())
-    for pos in torch.argsort(sample.object_index).tolist():
-        if sample.collision_free[pos] and int(sample.object_index[pos]) in with_grasps:
-            return pos
-    return None
+    free = [p for p in sample.positions_with_grasps() if sample.collision_free[p]]
+    return min(free, key=lambda p: int(sample.object_index[p])) if free else None
 
 
 def make_query(sample: GraspSample, mode: str) -> GraspQuery | None:

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from itertools import islice
-
 import torch
 from torch import Tensor, nn
 
@@ -15,8 +13,7 @@ from hitlgrasp.models.grasp_detector.model import GraspDetector
 
 def choose_k(sample: GraspSample, generator: torch.Generator) -> Tensor | None:
     """The grounded box during training: a random collision-free object with grasps (any object if none)."""
-    with_grasps = set(sample.targets["object"].tolist())
-    candidates = [p for p in range(len(sample.object_index)) if int(sample.object_index[p]) in with_grasps]
+    candidates = sample.positions_with_grasps()
     free = [p for p in candidates if sample.collision_free[p]]
     pool = free or candidates
     if not pool:
@@ -48,6 +45,5 @@ class GraspTask:
             return {}
         mode = "oracle" if self.config.use_k else "end2end"
         count = min(self.val_images, len(self.val_set))
-        samples = (self.val_set[i] for i in range(count))
-        metrics = evaluate_grasps(model, islice(samples, count), mode)
+        metrics = evaluate_grasps(model, (self.val_set[i] for i in range(count)), mode)
         return {k: metrics[k] for k in ("R@1", "R@5", "P@1")}
