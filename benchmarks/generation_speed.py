@@ -12,6 +12,8 @@ from pathlib import Path
 
 from hitlgrasp.data.synth.generate import GenerateOptions, generate
 
+from cpu_steal import StealMeter
+
 L_VMRD_SIZE = 4676
 
 
@@ -20,13 +22,13 @@ def main() -> None:
     parser.add_argument("--scenes", type=int, default=60)
     args = parser.parse_args()
     for workers in (1, 2):
-        with tempfile.TemporaryDirectory() as tmp:
+        with tempfile.TemporaryDirectory() as tmp, StealMeter() as steal:
             start = time.perf_counter()
             generate(GenerateOptions(Path(tmp), args.scenes, seed=123), workers=workers, progress=False)
             elapsed = time.perf_counter() - start
         rate = args.scenes / elapsed
         print(f"workers={workers}: {rate:.2f} scenes/s; {L_VMRD_SIZE} scenes would take "
-              f"{L_VMRD_SIZE / rate / 60:.1f} min")
+              f"{L_VMRD_SIZE / rate / 60:.1f} min ({steal.describe()})")
 
 
 if __name__ == "__main__":

@@ -17,6 +17,8 @@ from hitlgrasp.evaluation.grasp_eval import make_query
 from hitlgrasp.models.grasp_detector.io import load_detector
 from hitlgrasp.paths import DEFAULT_GRASP_WEIGHTS
 
+from cpu_steal import StealMeter
+
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
@@ -32,19 +34,20 @@ def main() -> None:
     data = GraspDataset(args.data, args.split, model.config.width, model.config.height)
     count = min(args.limit or len(data), len(data))
     times = []
-    for i in range(count):
-        sample = data[i]
-        query = make_query(sample, args.mode)
-        if query is None:
-            continue
-        ks = [query.k] if args.mode == "oracle" else None
-        start = time.perf_counter()
-        model.predict(sample.image[None], ks, top=10)
-        times.append(time.perf_counter() - start)
+    with StealMeter() as steal:
+        for i in range(count):
+            sample = data[i]
+            query = make_query(sample, args.mode)
+            if query is None:
+                continue
+            ks = [query.k] if args.mode == "oracle" else None
+            start = time.perf_counter()
+            model.predict(sample.image[None], ks, top=10)
+            times.append(time.perf_counter() - start)
     times = times[1:] or times  # the first call warms up
     print(f"{args.mode}: median {1000 * statistics.median(times):.1f} ms per image, "
           f"p90 {1000 * sorted(times)[int(0.9 * (len(times) - 1))]:.1f} ms over {len(times)} images "
-          f"({args.threads} threads, {model.config.width}x{model.config.height})")
+          f"({args.threads} threads, {model.config.width}x{model.config.height}, {steal.describe()})")
 
 
 if __name__ == "__main__":

@@ -1,10 +1,15 @@
-"""Where the committed sample scenes, configs and default weights live (an editable install's checkout)."""
+"""Where the committed sample scenes, configs and default weights live.
+
+They sit in the checkout beside ``src/`` (``make demo`` installs the package editable);
+``HITLGRASP_HOME`` points elsewhere, for a wheel install next to a copy of those folders.
+"""
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
-PROJECT_ROOT = Path(__file__).resolve().parents[2]
+PROJECT_ROOT = Path(os.environ.get("HITLGRASP_HOME") or Path(__file__).resolve().parents[2])
 SAMPLES = PROJECT_ROOT / "samples"
 CONFIGS = PROJECT_ROOT / "configs"
 WEIGHTS = PROJECT_ROOT / "weights"

@@ -10,7 +10,7 @@
     <difficult>0</difficult>
     <bndbox>
       <xmin>98</xmin>
-      <ymin>67</ymin>
+      <ymin>66</ymin>
       <xmax>147</xmax>
       <ymax>108</ymax>
     </bndbox>
@@ -24,10 +24,10 @@
     <name>screwdriver</name>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>18</xmin>
-      <ymin>72</ymin>
-      <xmax>127</xmax>
-      <ymax>92</ymax>
+      <xmin>121</xmin>
+      <ymin>1</ymin>
+      <xmax>142</xmax>
+      <ymax>91</ymax>
     </bndbox>
     <index>2</index>
     <father>
@@ -40,9 +40,9 @@
     <difficult>0</difficult>
     <bndbox>
       <xmin>187</xmin>
-      <ymin>41</ymin>
-      <xmax>257</xmax>
-      <ymax>86</ymax>
+      <ymin>22</ymin>
+      <xmax>254</xmax>
+      <ymax>73</ymax>
     </bndbox>
     <index>3</index>
     <father />

@@ -12,7 +12,7 @@
       <xmin>103</xmin>
       <ymin>99</ymin>
       <xmax>122</xmax>
-      <ymax>190</ymax>
+      <ymax>187</ymax>
     </bndbox>
     <index>1</index>
     <father />
@@ -24,10 +24,10 @@
     <name>mouse</name>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>48</xmin>
-      <ymin>135</ymin>
+      <xmin>47</xmin>
+      <ymin>134</ymin>
       <xmax>93</xmax>
-      <ymax>175</ymax>
+      <ymax>174</ymax>
     </bndbox>
     <index>2</index>
     <father />
@@ -41,8 +41,8 @@
     <bndbox>
       <xmin>107</xmin>
       <ymin>112</ymin>
-      <xmax>136</xmax>
-      <ymax>191</ymax>
+      <xmax>138</xmax>
+      <ymax>197</ymax>
     </bndbox>
     <index>3</index>
     <father>
@@ -57,9 +57,9 @@
     <difficult>0</difficult>
     <bndbox>
       <xmin>1</xmin>
-      <ymin>98</ymin>
+      <ymin>97</ymin>
       <xmax>73</xmax>
-      <ymax>219</ymax>
+      <ymax>218</ymax>
     </bndbox>
     <index>4</index>
     <father>
@@ -84,9 +84,9 @@
     <name>knife</name>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>76</xmin>
-      <ymin>157</ymin>
-      <xmax>171</xmax>
+      <xmin>49</xmin>
+      <ymin>145</ymin>
+      <xmax>155</xmax>
       <ymax>241</ymax>
     </bndbox>
     <index>6</index>

@@ -35,10 +35,10 @@
     <name>umbrella</name>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>221</xmin>
+      <xmin>220</xmin>
       <ymin>193</ymin>
       <xmax>321</xmax>
-      <ymax>234</ymax>
+      <ymax>232</ymax>
     </bndbox>
     <index>3</index>
     <father />

@@ -11,7 +11,7 @@
     <bndbox>
       <xmin>134</xmin>
       <ymin>118</ymin>
-      <xmax>225</xmax>
+      <xmax>226</xmax>
       <ymax>178</ymax>
     </bndbox>
     <index>1</index>

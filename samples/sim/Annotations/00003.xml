@@ -35,10 +35,10 @@
     <name>wrist developer</name>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>115</xmin>
-      <ymin>7</ymin>
-      <xmax>178</xmax>
-      <ymax>28</ymax>
+      <xmin>113</xmin>
+      <ymin>1</ymin>
+      <xmax>170</xmax>
+      <ymax>22</ymax>
     </bndbox>
     <index>3</index>
     <father />

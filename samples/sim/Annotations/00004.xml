@@ -9,10 +9,10 @@
     <name>cans</name>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>51</xmin>
-      <ymin>68</ymin>
+      <xmin>52</xmin>
+      <ymin>65</ymin>
       <xmax>116</xmax>
-      <ymax>145</ymax>
+      <ymax>142</ymax>
     </bndbox>
     <index>1</index>
     <father />
@@ -22,10 +22,10 @@
     <name>banana</name>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>10</xmin>
-      <ymin>70</ymin>
-      <xmax>63</xmax>
-      <ymax>103</ymax>
+      <xmin>24</xmin>
+      <ymin>78</ymin>
+      <xmax>116</xmax>
+      <ymax>104</ymax>
     </bndbox>
     <index>2</index>
     <father />

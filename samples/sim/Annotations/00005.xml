@@ -71,9 +71,9 @@
     <difficult>0</difficult>
     <bndbox>
       <xmin>135</xmin>
-      <ymin>51</ymin>
+      <ymin>52</ymin>
       <xmax>169</xmax>
-      <ymax>130</ymax>
+      <ymax>131</ymax>
     </bndbox>
     <index>5</index>
     <father>

@@ -9,7 +9,7 @@
     <name>notebook</name>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>103</xmin>
+      <xmin>91</xmin>
       <ymin>85</ymin>
       <xmax>202</xmax>
       <ymax>160</ymax>
@@ -17,17 +17,17 @@
     <index>1</index>
     <father />
     <children>
-      <num>5</num>
+      <num>3</num>
     </children>
   </object>
   <object>
     <name>mobile phone</name>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>70</xmin>
+      <xmin>78</xmin>
       <ymin>67</ymin>
-      <xmax>160</xmax>
-      <ymax>137</ymax>
+      <xmax>173</xmax>
+      <ymax>126</ymax>
     </bndbox>
     <index>2</index>
     <father />
@@ -40,13 +40,14 @@
     <name>notebook</name>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>63</xmin>
-      <ymin>92</ymin>
-      <xmax>186</xmax>
-      <ymax>209</ymax>
+      <xmin>64</xmin>
+      <ymin>97</ymin>
+      <xmax>193</xmax>
+      <ymax>203</ymax>
     </bndbox>
     <index>3</index>
     <father>
+      <num>1</num>
       <num>2</num>
     </father>
     <children>
@@ -57,10 +58,10 @@
     <name>wrench</name>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>79</xmin>
-      <ymin>109</ymin>
-      <xmax>151</xmax>
-      <ymax>200</ymax>
+      <xmin>87</xmin>
+      <ymin>99</ymin>
+      <xmax>153</xmax>
+      <ymax>201</ymax>
     </bndbox>
     <index>4</index>
     <father>
@@ -73,15 +74,13 @@
     <name>stapler</name>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>105</xmin>
-      <ymin>96</ymin>
-      <xmax>143</xmax>
-      <ymax>195</ymax>
+      <xmin>117</xmin>
+      <ymin>95</ymin>
+      <xmax>145</xmax>
+      <ymax>193</ymax>
     </bndbox>
     <index>5</index>
-    <father>
-      <num>1</num>
-    </father>
+    <father />
     <children />
   </object>
 </annotation>

@@ -66,7 +66,7 @@
     <difficult>0</difficult>
     <bndbox>
       <xmin>167</xmin>
-      <ymin>27</ymin>
+      <ymin>26</ymin>
       <xmax>209</xmax>
       <ymax>74</ymax>
     </bndbox>

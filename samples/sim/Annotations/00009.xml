@@ -65,9 +65,9 @@
     <name>screwdriver</name>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>60</xmin>
+      <xmin>58</xmin>
       <ymin>59</ymin>
-      <xmax>97</xmax>
+      <xmax>95</xmax>
       <ymax>136</ymax>
     </bndbox>
     <index>5</index>

@@ -10,7 +10,7 @@
     <difficult>0</difficult>
     <bndbox>
       <xmin>78</xmin>
-      <ymin>80</ymin>
+      <ymin>77</ymin>
       <xmax>154</xmax>
       <ymax>122</ymax>
     </bndbox>
@@ -18,6 +18,7 @@
     <father />
     <children>
       <num>2</num>
+      <num>3</num>
     </children>
   </object>
   <object>
@@ -26,7 +27,7 @@
     <bndbox>
       <xmin>85</xmin>
       <ymin>61</ymin>
-      <xmax>169</xmax>
+      <xmax>168</xmax>
       <ymax>129</ymax>
     </bndbox>
     <index>2</index>
@@ -41,13 +42,14 @@
     <name>wrench</name>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>64</xmin>
-      <ymin>62</ymin>
-      <xmax>158</xmax>
-      <ymax>114</ymax>
+      <xmin>66</xmin>
+      <ymin>59</ymin>
+      <xmax>157</xmax>
+      <ymax>117</ymax>
     </bndbox>
     <index>3</index>
     <father>
+      <num>1</num>
       <num>2</num>
     </father>
     <children />

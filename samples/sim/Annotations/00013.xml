@@ -11,7 +11,7 @@
     <bndbox>
       <xmin>166</xmin>
       <ymin>125</ymin>
-      <xmax>282</xmax>
+      <xmax>283</xmax>
       <ymax>177</ymax>
     </bndbox>
     <index>1</index>
@@ -24,10 +24,10 @@
     <name>wrench</name>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>147</xmin>
-      <ymin>102</ymin>
-      <xmax>258</xmax>
-      <ymax>174</ymax>
+      <xmin>149</xmin>
+      <ymin>101</ymin>
+      <xmax>257</xmax>
+      <ymax>177</ymax>
     </bndbox>
     <index>2</index>
     <father>
@@ -39,10 +39,10 @@
     <name>cans</name>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>157</xmin>
+      <xmin>158</xmin>
       <ymin>52</ymin>
-      <xmax>218</xmax>
-      <ymax>128</ymax>
+      <xmax>220</xmax>
+      <ymax>127</ymax>
     </bndbox>
     <index>3</index>
     <father />
@@ -52,10 +52,10 @@
     <name>screwdriver</name>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>1</xmin>
-      <ymin>108</ymin>
-      <xmax>45</xmax>
-      <ymax>188</ymax>
+      <xmin>24</xmin>
+      <ymin>129</ymin>
+      <xmax>133</xmax>
+      <ymax>148</ymax>
     </bndbox>
     <index>4</index>
     <father />
@@ -67,7 +67,7 @@
     <bndbox>
       <xmin>178</xmin>
       <ymin>1</ymin>
-      <xmax>240</xmax>
+      <xmax>241</xmax>
       <ymax>28</ymax>
     </bndbox>
     <index>5</index>

@@ -37,10 +37,10 @@
     <name>glasses</name>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>181</xmin>
+      <xmin>180</xmin>
       <ymin>52</ymin>
       <xmax>280</xmax>
-      <ymax>124</ymax>
+      <ymax>123</ymax>
     </bndbox>
     <index>3</index>
     <father />
@@ -69,10 +69,10 @@
     <name>badminton</name>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>208</xmin>
+      <xmin>207</xmin>
       <ymin>81</ymin>
-      <xmax>241</xmax>
-      <ymax>133</ymax>
+      <xmax>240</xmax>
+      <ymax>132</ymax>
     </bndbox>
     <index>5</index>
     <father>

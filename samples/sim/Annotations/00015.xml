@@ -9,9 +9,9 @@
     <name>badminton</name>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>159</xmin>
-      <ymin>81</ymin>
-      <xmax>189</xmax>
+      <xmin>158</xmin>
+      <ymin>82</ymin>
+      <xmax>186</xmax>
       <ymax>101</ymax>
     </bndbox>
     <index>1</index>
@@ -25,8 +25,8 @@
     <difficult>0</difficult>
     <bndbox>
       <xmin>155</xmin>
-      <ymin>96</ymin>
-      <xmax>198</xmax>
+      <ymin>97</ymin>
+      <xmax>197</xmax>
       <ymax>134</ymax>
     </bndbox>
     <index>2</index>
@@ -37,10 +37,10 @@
     <name>knife</name>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>118</xmin>
-      <ymin>51</ymin>
-      <xmax>236</xmax>
-      <ymax>97</ymax>
+      <xmin>114</xmin>
+      <ymin>56</ymin>
+      <xmax>234</xmax>
+      <ymax>103</ymax>
     </bndbox>
     <index>3</index>
     <father />
@@ -50,10 +50,10 @@
     <name>cans</name>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>164</xmin>
-      <ymin>1</ymin>
-      <xmax>209</xmax>
-      <ymax>59</ymax>
+      <xmin>171</xmin>
+      <ymin>9</ymin>
+      <xmax>221</xmax>
+      <ymax>73</ymax>
     </bndbox>
     <index>4</index>
     <father />
@@ -65,10 +65,10 @@
     <name>headset</name>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>172</xmin>
-      <ymin>41</ymin>
-      <xmax>277</xmax>
-      <ymax>123</ymax>
+      <xmin>173</xmin>
+      <ymin>36</ymin>
+      <xmax>276</xmax>
+      <ymax>126</ymax>
     </bndbox>
     <index>5</index>
     <father>

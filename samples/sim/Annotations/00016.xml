@@ -24,7 +24,7 @@
     <name>knife</name>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>191</xmin>
+      <xmin>192</xmin>
       <ymin>74</ymin>
       <xmax>239</xmax>
       <ymax>180</ymax>
@@ -33,6 +33,7 @@
     <father />
     <children>
       <num>1</num>
+      <num>4</num>
     </children>
   </object>
   <object>
@@ -52,13 +53,15 @@
     <name>cans</name>
     <difficult>0</difficult>
     <bndbox>
-      <xmin>146</xmin>
-      <ymin>81</ymin>
-      <xmax>204</xmax>
-      <ymax>149</ymax>
+      <xmin>158</xmin>
+      <ymin>76</ymin>
+      <xmax>216</xmax>
+      <ymax>145</ymax>
     </bndbox>
     <index>4</index>
-    <father />
+    <father>
+      <num>2</num>
+    </father>
     <children />
   </object>
 </annotation>

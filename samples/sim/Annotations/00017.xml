@@ -56,8 +56,8 @@
     <difficult>0</difficult>
     <bndbox>
       <xmin>167</xmin>
-      <ymin>103</ymin>
-      <xmax>263</xmax>
+      <ymin>101</ymin>
+      <xmax>264</xmax>
       <ymax>171</ymax>
     </bndbox>
     <index>4</index>

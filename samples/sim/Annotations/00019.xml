@@ -26,8 +26,8 @@
     <bndbox>
       <xmin>196</xmin>
       <ymin>76</ymin>
-      <xmax>239</xmax>
-      <ymax>161</ymax>
+      <xmax>240</xmax>
+      <ymax>162</ymax>
     </bndbox>
     <index>2</index>
     <father>

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -75,17 +75,58 @@ def epoch_order(size: int, seed: int, epoch: int, world: int, rank: int, batch_s
     return [mine[i:i + batch_size] for i in range(0, len(mine), batch_size)]
 
 
+@dataclass
+class Progress:
+    """Where training stands; saved with every checkpoint so that a resumed run continues exactly."""
+
+    epoch: int = 0
+    step_in_epoch: int = 0
+    global_step: int = 0
+    seconds: float = 0.0
+    best: float | None = None
+    history: list[dict] = field(default_factory=list)
+
+
 class Trainer:
     def __init__(self, task: TrainingTask, train_set: Any, out: Path, settings: TrainSettings,
                  progress: bool = True):
         self.task, self.train_set, self.out, self.settings = task, train_set, Path(out), settings
         self.progress = progress
 
-    def _info(self, epoch: int, step_in_epoch: int, global_step: int, seconds: float, best: float | None,
-              history: list[dict]) -> dict:
+    def _info(self, state: Progress, seconds: float | None = None) -> dict:
         return {"task": self.task.name, "model_config": self.task.model_config(), "train": asdict(self.settings),
-                "epoch": epoch, "step_in_epoch": step_in_epoch, "global_step": global_step,
-                "train_seconds": seconds, "best_metric": best, "metric": self.task.metric, "history": history}
+                "epoch": state.epoch, "step_in_epoch": state.step_in_epoch, "global_step": state.global_step,
+                "train_seconds": state.seconds if seconds is None else seconds, "best_metric": state.best,
+                "metric": self.task.metric, "history": state.history}
+
+    def _resume(self, model: nn.Module, optimizer: torch.optim.Optimizer, generator: torch.Generator | None
+                ) -> Progress:
+        last = self.out / "last"
+        if not paths(last)[1].exists():
+            return Progress()
+        info = load_checkpoint(last, model, optimizer, generator)
+        if distributed.is_main() and self.progress:
+            print(f"resuming {self.task.name} from {last} at epoch {info['epoch'] + 1}, step {info['step_in_epoch']}")
+        return Progress(info["epoch"], info["step_in_epoch"], info["global_step"], info["train_seconds"],
+                        info["best_metric"], info["history"])
+
+    def _validate_and_save(self, model: nn.Module, optimizer: torch.optim.Optimizer, generator: torch.Generator,
+                    state: Progress, loss: float) -> None:
+        """Validate (after every epoch, and when the time budget stops training) and save last and best."""
+        model.eval()
+        metrics = self.task.validate(model)
+        value = metrics.get(self.task.metric)
+        state.history.append({"epoch": state.epoch, "step_in_epoch": state.step_in_epoch,
+                              "train_seconds": round(state.seconds, 1), "loss": loss, **metrics})
+        if self.progress:
+            shown = ", ".join(f"{k} {v:.1f}" for k, v in metrics.items())
+            print(f"{self.task.name} epoch {state.epoch}: loss {loss:.3f}; {shown} ({state.seconds / 60:.1f} min)")
+        improved = value is not None and (state.best is None or value > state.best)
+        if improved:
+            state.best = value
+        save_checkpoint(self.out / "last", model, self._info(state), optimizer, generator)
+        if improved or not paths(self.out / "best")[0].exists():
+            save_checkpoint(self.out / "best", model, self._info(state))
 
     def fit(self) -> dict:
         distributed.setup()
@@ -95,29 +136,29 @@ class Trainer:
         model = self.task.build_model()
         optimizer = torch.optim.AdamW(model.parameters(), lr=s.lr, weight_decay=s.weight_decay)
         generator = torch.Generator().manual_seed(s.seed * 7919 + rank)
-        epoch, step_in_epoch, global_step, seconds, best, history = 0, 0, 0, 0.0, None, []
-        last = self.out / "last"
-        if paths(last)[1].exists():
-            info = load_checkpoint(last, model, optimizer, generator if world == 1 else None)
-            epoch, step_in_epoch, global_step = info["epoch"], info["step_in_epoch"], info["global_step"]
-            seconds, best, history = info["train_seconds"], info["best_metric"], info["history"]
-            if distributed.is_main() and self.progress:
-                print(f"resuming {self.task.name} from {last} at epoch {epoch + 1}, step {step_in_epoch}")
+        state = self._resume(model, optimizer, generator if world == 1 else None)
         wrapped = DistributedDataParallel(model) if world > 1 else model
         batches_per_epoch = len(epoch_order(len(self.train_set), s.seed, 0, world, rank, s.batch_size))
         if s.limit_batches:
             batches_per_epoch = min(batches_per_epoch, s.limit_batches)
         total = batches_per_epoch * s.epochs
         start, last_save, stopped = time.monotonic(), time.monotonic(), False
+        seconds_before = state.seconds
         shown_loss = float("nan")
-        while epoch < s.epochs and not stopped:
+
+        def elapsed() -> float:
+            return seconds_before + time.monotonic() - start
+
+        while state.epoch < s.epochs and not stopped:
             model.train()
-            batches = epoch_order(len(self.train_set), s.seed, epoch, world, rank, s.batch_size)[:batches_per_epoch]
-            bar = tqdm(total=len(batches), initial=step_in_epoch, desc=f"{self.task.name} epoch {epoch + 1}/{s.epochs}",
+            batches = epoch_order(len(self.train_set), s.seed, state.epoch, world, rank, s.batch_size)
+            batches = batches[:batches_per_epoch]
+            bar = tqdm(total=len(batches), initial=state.step_in_epoch,
+                       desc=f"{self.task.name} epoch {state.epoch + 1}/{s.epochs}",
                        disable=not (self.progress and distributed.is_main()), leave=False)
-            for indices in batches[step_in_epoch:]:
+            for indices in batches[state.step_in_epoch:]:
                 for group in optimizer.param_groups:
-                    group["lr"] = learning_rate(s, global_step, total, seconds + time.monotonic() - start)
+                    group["lr"] = learning_rate(s, state.global_step, total, elapsed())
                 losses = self.task.batch_loss(wrapped, [self.train_set[i] for i in indices], generator)
                 loss = sum(losses.values())
                 shown_loss = float(loss.detach())
@@ -125,42 +166,25 @@ class Trainer:
                 loss.backward()
                 torch.nn.utils.clip_grad_norm_(model.parameters(), s.grad_clip)
                 optimizer.step()
-                global_step += 1
-                step_in_epoch += 1
+                state.global_step += 1
+                state.step_in_epoch += 1
                 bar.update()
                 bar.set_postfix(loss=f"{shown_loss:.3f}")
-                elapsed = seconds + time.monotonic() - start
-                if s.max_minutes is not None and elapsed >= s.max_minutes * 60:
-                    stopped = True
+                stopped = s.max_minutes is not None and elapsed() >= s.max_minutes * 60
                 if distributed.is_main() and (stopped or time.monotonic() - last_save >= s.checkpoint_minutes * 60):
-                    save_checkpoint(last, model, self._info(epoch, step_in_epoch, global_step, elapsed, best,
-                                                            history), optimizer, generator)
+                    save_checkpoint(self.out / "last", model, self._info(state, elapsed()), optimizer, generator)
                     last_save = time.monotonic()
                 if stopped:
                     break
             bar.close()
-            finished_epoch = step_in_epoch >= len(batches)
-            if finished_epoch:
-                epoch, step_in_epoch = epoch + 1, 0
-            elapsed = seconds + time.monotonic() - start
-            if distributed.is_main():  # validate after every epoch, and when the time budget stops training
-                model.eval()
-                metrics = self.task.validate(model)
-                value = metrics.get(self.task.metric)
-                history.append({"epoch": epoch, "step_in_epoch": step_in_epoch, "train_seconds": round(elapsed, 1),
-                                "loss": shown_loss, **metrics})
-                if self.progress:
-                    shown = ", ".join(f"{k} {v:.1f}" for k, v in metrics.items())
-                    print(f"{self.task.name} epoch {epoch}: loss {shown_loss:.3f}; {shown} ({elapsed / 60:.1f} min)")
-                improved = value is not None and (best is None or value > best)
-                if improved:
-                    best = value
-                info = self._info(epoch, step_in_epoch, global_step, elapsed, best, history)
-                save_checkpoint(last, model, info, optimizer, generator)
-                if improved or not paths(self.out / "best")[0].exists():
-                    save_checkpoint(self.out / "best", model, info)
+            if state.step_in_epoch >= len(batches):
+                state.epoch, state.step_in_epoch = state.epoch + 1, 0
+            state.seconds = elapsed()
+            if distributed.is_main():
+                self._validate_and_save(model, optimizer, generator, state, shown_loss)
                 last_save = time.monotonic()
             distributed.barrier()
         distributed.barrier()
         distributed.teardown()
-        return self._info(epoch, step_in_epoch, global_step, seconds + time.monotonic() - start, best, history)
+        state.seconds = elapsed()
+        return self._info(state)

@@ -18,10 +18,12 @@ from hitlgrasp.structures.scene import GraspLabel, Scene, SceneObject, tree_list
 MAX_OPENING = 0.12  # metres a parallel gripper opens to (the paper's Kinova Jaco hand opens wider)
 FINGER_MARGIN = 0.012  # opening beyond the object's width
 JAW = 0.02  # finger width, metres
-GRASP_SPACING = 0.035
+GRASP_SPACING = 0.02  # close enough that any grasp along a part lies within a rectangle match of a label
+MAX_POSITIONS = 9  # grasp positions along one axis of a part
 EDGE_GRASP_WIDTH = 0.024  # a pinch across the rim of a slab too wide to grasp whole
 THIN_SLAB = 0.03
-MAX_GRASPS_PER_OBJECT = 8
+MAX_GRASPS_PER_OBJECT = 24
+ROUND_ANGLES = (0.0, 30.0, 60.0, 90.0, 120.0, 150.0)  # closing directions around round parts
 MIN_VISIBLE_PIXELS = 25
 UP = np.array([0.0, 0.0, 1.0])
 
@@ -36,13 +38,15 @@ class GraspCandidate:
 
 
 def _spread(half_length: float, fraction: float) -> np.ndarray:
-    n = int(np.clip(round(2 * half_length / GRASP_SPACING), 1, 3))
-    return np.zeros(1) if n == 1 else np.linspace(-fraction * half_length, fraction * half_length, n)
+    """Offsets along a part, GRASP_SPACING apart, over the central ``fraction`` of its length."""
+    reach = fraction * half_length
+    n = int(np.clip(round(2 * reach / GRASP_SPACING) + 1, 1, MAX_POSITIONS))
+    return np.zeros(1) if n == 1 else np.linspace(-reach, reach, n)
 
 
 def _around(centre: np.ndarray, width: float) -> list[GraspCandidate]:
     return [GraspCandidate(centre, np.array([math.cos(a), math.sin(a), 0.0]), width)
-            for a in np.radians([0.0, 45.0, 90.0, 135.0])]
+            for a in np.radians(ROUND_ANGLES)]
 
 
 def part_candidates(part: Part, position: np.ndarray, rotation: np.ndarray) -> list[GraspCandidate]:
@@ -56,7 +60,7 @@ def part_candidates(part: Part, position: np.ndarray, rotation: np.ndarray) -> l
         fits = [i for i in horizontal if 2 * half[i] + FINGER_MARGIN <= MAX_OPENING]
         for i in fits:
             k = min((j for j in range(3) if j != i), key=lambda j: abs(rotation[2, j]))
-            for t in _spread(half[k], 0.6):
+            for t in _spread(half[k], 0.75):
                 out.append(GraspCandidate(top + rotation[:, k] * t, rotation[:, i], 2 * half[i]))
         if not fits and vertical <= THIN_SLAB:  # notebook, paper: pinch the middle of each rim
             for i in horizontal:
@@ -69,7 +73,7 @@ def part_candidates(part: Part, position: np.ndarray, rotation: np.ndarray) -> l
         if abs(axis[2]) < 0.5:
             closing = np.cross(UP, axis)
             top = position + UP * r
-            for t in _spread(length / 2, 0.35):
+            for t in _spread(length / 2, 0.6):
                 out.append(GraspCandidate(top + axis * t, closing, 2 * r))
         elif abs(axis[2]) > 0.8:
             out.extend(_around(position + UP * (length / 2 * abs(axis[2])), 2 * r))

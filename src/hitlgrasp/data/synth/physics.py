@@ -136,9 +136,31 @@ def aabb(client: int, body: int) -> tuple[np.ndarray, np.ndarray]:
     return np.min(lows, axis=0), np.max(highs, axis=0)
 
 
-def settle(client: int, steps: int) -> None:
-    for _ in range(steps):
-        pb.stepSimulation(physicsClientId=client)
+REST_SPEED = 0.004  # m/s: below this (and REST_SPIN) a body counts as settled
+REST_SPIN = 0.05  # rad/s
+REST_CHECK_EVERY = 12
+
+
+def at_rest(client: int, bodies: list[int]) -> bool:
+    for body in bodies:
+        linear, angular = pb.getBaseVelocity(body, physicsClientId=client)
+        if np.linalg.norm(linear) > REST_SPEED or np.linalg.norm(angular) > REST_SPIN:
+            return False
+    return True
+
+
+def settle(client: int, bodies: list[int], max_steps: int, min_steps: int = 0) -> int:
+    """Step until every body is at rest (or ``max_steps``); physics is most of a scene's cost, and a
+    dropped object is usually still after a fraction of the worst case. Returns the steps taken."""
+    steps = 0
+    while steps < max_steps:
+        chunk = min(REST_CHECK_EVERY, max_steps - steps)
+        for _ in range(chunk):
+            pb.stepSimulation(physicsClientId=client)
+        steps += chunk
+        if steps >= min_steps and at_rest(client, bodies):
+            break
+    return steps
 
 
 def rests_on(client: int, bodies: list[int]) -> set[tuple[int, int]]:

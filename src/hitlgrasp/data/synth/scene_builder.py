@@ -20,7 +20,8 @@ from hitlgrasp.structures.scene import CLASSES
 WORKSPACE = (0.11, 0.08)  # half extents of the drop area, metres
 STACK_PROBABILITY = 0.6
 REPEAT_CLASS_PROBABILITY = 0.15
-DROP_STEPS, FINAL_STEPS = 120, 240
+DROP_STEPS, FINAL_STEPS = 120, 240  # at most; settling stops once everything is still
+MIN_DROP_STEPS, MIN_FINAL_STEPS = 24, 48
 
 
 @dataclass
@@ -97,9 +98,9 @@ def place_objects(client: int, rng: random.Random, domain: Domain) -> list[Place
                 if clear:
                     break
         _drop_height(client, body, bottom, xy, yaw)
-        physics.settle(client, DROP_STEPS)
         placed.append(PlacedObject(name, parts, body))
-    physics.settle(client, FINAL_STEPS)
+        physics.settle(client, [p.body for p in placed], DROP_STEPS, MIN_DROP_STEPS)
+    physics.settle(client, [p.body for p in placed], FINAL_STEPS, MIN_FINAL_STEPS)
     return placed
 
 
