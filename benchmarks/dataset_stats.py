@@ -1,6 +1,10 @@
 """Statistics of a generated (or real) L-VMRD root: what the generator's note reports.
 
-    .venv/bin/python benchmarks/dataset_stats.py DIR
+    .venv/bin/python benchmarks/dataset_stats.py DIR [--first N]
+
+Each generated scene depends only on the seed, the domain and its index, so
+``--first 1000`` of a 4,676-scene set describes exactly a 1,000-scene run of
+the same seed.
 """
 
 from __future__ import annotations
@@ -20,10 +24,11 @@ def histogram(counter: Counter) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("root", type=Path)
+    parser.add_argument("--first", type=int, help="only the first N scenes (by id)")
     args = parser.parse_args()
     classes, per_scene, depth, grasps_per_object, descriptions = Counter(), Counter(), Counter(), Counter(), []
     objects = free = repeated = 0
-    ids = list_image_ids(args.root)
+    ids = sorted(list_image_ids(args.root))[:args.first]
     for image_id in ids:
         scene = read_scene(args.root, image_id)
         lvmrd = read_lvmrd(args.root, image_id)

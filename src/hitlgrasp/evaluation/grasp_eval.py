@@ -60,7 +60,8 @@ def evaluate_grasps(model: GraspDetector, samples: Iterable[GraspSample], mode: 
             truths.append(query.truths)
         batch.clear()
 
-    for sample in tqdm(samples, total=total, desc=f"eval {mode}", disable=not progress, leave=False):
+    disable = None if progress else True  # None: a bar on a terminal, none in a log file
+    for sample in tqdm(samples, total=total, desc=f"eval {mode}", disable=disable, leave=False):
         query = make_query(sample, mode)
         if query is None:
             skipped += 1

@@ -49,7 +49,8 @@ def choose_classes(rng: random.Random) -> list[str]:
     names = rng.sample(CLASSES, count)
     if count >= 2 and rng.random() < REPEAT_CLASS_PROBABILITY:
         names[-1] = names[rng.randrange(count - 1)]
-    # supports first more often, so that later objects can land on them
+    # supports first more often, so that later objects can land on them: 70% of names sort by
+    # "is not a support" (0 or 1), the rest by a uniform number in [0, 1) that lands them anywhere
     names.sort(key=lambda n: (n not in SUPPORTS) if rng.random() < 0.7 else rng.random())
     return names
 
