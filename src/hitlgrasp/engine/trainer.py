@@ -99,8 +99,8 @@ class Trainer:
                 "train_seconds": state.seconds if seconds is None else seconds, "best_metric": state.best,
                 "metric": self.task.metric, "history": state.history}
 
-    def _resume(self, model: nn.Module, optimizer: torch.optim.Optimizer, generator: torch.Generator | None
-                ) -> Progress:
+    def _resume(self, model: nn.Module, optimizer: torch.optim.Optimizer,
+                generator: torch.Generator | None) -> Progress:
         last = self.out / "last"
         if not paths(last)[1].exists():
             return Progress()
@@ -110,8 +110,8 @@ class Trainer:
         return Progress(info["epoch"], info["step_in_epoch"], info["global_step"], info["train_seconds"],
                         info["best_metric"], info["history"])
 
-    def _validate_and_save(self, model: nn.Module, optimizer: torch.optim.Optimizer, generator: torch.Generator,
-                    state: Progress, loss: float) -> None:
+    def _validate_and_save(self, model: nn.Module, optimizer: torch.optim.Optimizer,
+                           generator: torch.Generator, state: Progress, loss: float) -> None:
         """Validate (after every epoch, and when the time budget stops training) and save last and best."""
         model.eval()
         metrics = self.task.validate(model)

@@ -38,7 +38,8 @@ class GraspCandidate:
 
 
 def _spread(half_length: float, fraction: float) -> np.ndarray:
-    """Offsets along a part, GRASP_SPACING apart, over the central ``fraction`` of its length."""
+    """Offsets along a part over the central ``fraction`` of its length, GRASP_SPACING apart
+    (wider only on parts long enough to need more than MAX_POSITIONS)."""
     reach = fraction * half_length
     n = int(np.clip(round(2 * reach / GRASP_SPACING) + 1, 1, MAX_POSITIONS))
     return np.zeros(1) if n == 1 else np.linspace(-reach, reach, n)
