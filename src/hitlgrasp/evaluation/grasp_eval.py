@@ -74,3 +74,28 @@ def evaluate_grasps(model: GraspDetector, samples: Iterable[GraspSample], mode: 
     if not predictions:
         raise ValueError("no image in this split has a collision-free object with grasps")
     return {**recall_precision(predictions, truths), "images": float(len(predictions)), "skipped": float(skipped)}
+
+
+K_BOX_MARGIN = 4.0  # pixels a grasp centre may lie outside k's box and still count as on it
+
+
+def _inside(grasp: Grasp, box: list[float], margin: float = K_BOX_MARGIN) -> bool:
+    return box[0] - margin <= grasp.x <= box[2] + margin and box[1] - margin <= grasp.y <= box[3] + margin
+
+
+def k_following(model: GraspDetector, samples: Iterable[GraspSample], top: int = 3) -> tuple[int, int]:
+    """(followed, tried): for scenes with two or more collision-free objects, each of the first two is
+    given as k in turn, and a query is followed when all ``top`` grasps lie in its box. Shows that
+    K-GPN obeys the grounded object rather than picking its own favourite."""
+    model.eval()
+    followed = tried = 0
+    for sample in samples:
+        free = [p for p in range(len(sample.object_index)) if sample.collision_free[p]]
+        if len(free) < 2:
+            continue
+        for pos in free[:2]:
+            box = sample.object_boxes[pos].tolist()
+            ranked = model.predict(sample.image[None], [sample.object_boxes[pos]], top=top)[0]
+            tried += 1
+            followed += bool(ranked) and all(_inside(p.grasp, box) for p in ranked)
+    return followed, tried

@@ -2,6 +2,7 @@ import pytest
 import torch
 
 from hitlgrasp.data.grasp_dataset import GraspDataset
+from hitlgrasp.evaluation.grasp_eval import k_following
 from hitlgrasp.models.grasp_detector import GraspDetector, GraspDetectorConfig
 from hitlgrasp.models.grasp_detector.io import load_detector
 from hitlgrasp.paths import DEFAULT_GRASP_WEIGHTS
@@ -54,25 +55,12 @@ def test_config_json_round_trip_and_unknown_key():
         GraspDetectorConfig.from_json({"colour": 1})
 
 
-def _inside(grasp, box, margin=4.0):
-    return box[0] - margin <= grasp.x <= box[2] + margin and box[1] - margin <= grasp.y <= box[3] + margin
-
-
 @pytest.mark.skipif(not DEFAULT_GRASP_WEIGHTS["oracle"].with_suffix(".json").exists(),
                     reason="no committed K-GPN weights yet")
 def test_committed_kgpn_follows_k_between_objects():
     """Changing k moves the top grasps to the other object (the trained, committed model)."""
     model = load_detector(DEFAULT_GRASP_WEIGHTS["oracle"])
     data = GraspDataset(SAMPLE_SIM, None, model.config.width, model.config.height)
-    followed = tried = 0
-    for sample in (data[i] for i in range(len(data))):
-        free = [p for p in range(len(sample.object_index)) if sample.collision_free[p]]
-        if len(free) < 2:
-            continue
-        for pos in free[:2]:
-            box = sample.object_boxes[pos].tolist()
-            top = model.predict(sample.image[None], [sample.object_boxes[pos]], top=3)[0]
-            tried += 1
-            followed += bool(top) and all(_inside(p.grasp, box) for p in top)
+    followed, tried = k_following(model, (data[i] for i in range(len(data))))
     assert tried >= 4
     assert followed / tried >= 0.8
