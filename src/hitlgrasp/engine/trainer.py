@@ -93,10 +93,10 @@ class Trainer:
         self.task, self.train_set, self.out, self.settings = task, train_set, Path(out), settings
         self.progress = progress
 
-    def _info(self, state: Progress, seconds: float | None = None) -> dict:
+    def _info(self, state: Progress) -> dict:
         return {"task": self.task.name, "model_config": self.task.model_config(), "train": asdict(self.settings),
                 "epoch": state.epoch, "step_in_epoch": state.step_in_epoch, "global_step": state.global_step,
-                "train_seconds": state.seconds if seconds is None else seconds, "best_metric": state.best,
+                "train_seconds": state.seconds, "best_metric": state.best,
                 "metric": self.task.metric, "history": state.history}
 
     def _resume(self, model: nn.Module, optimizer: torch.optim.Optimizer,
@@ -170,9 +170,10 @@ class Trainer:
                 state.step_in_epoch += 1
                 bar.update()
                 bar.set_postfix(loss=f"{shown_loss:.3f}")
-                stopped = s.max_minutes is not None and elapsed() >= s.max_minutes * 60
+                state.seconds = elapsed()
+                stopped = s.max_minutes is not None and state.seconds >= s.max_minutes * 60
                 if distributed.is_main() and (stopped or time.monotonic() - last_save >= s.checkpoint_minutes * 60):
-                    save_checkpoint(self.out / "last", model, self._info(state, elapsed()), optimizer, generator)
+                    save_checkpoint(self.out / "last", model, self._info(state), optimizer, generator)
                     last_save = time.monotonic()
                 if stopped:
                     break
