@@ -43,6 +43,12 @@ def test_oracle_on_end2end_model_is_refused(tmp_path: Path):
     result = run("eval", "grasp", "--data", SAMPLE_SIM, "--split", "all", "--checkpoint", tmp_path / "e2e",
                  "--mode", "oracle")
     assert result.exit_code == 1 and "End2End" in result.output
+    result = run("eval", "grasp", "--data", SAMPLE_SIM, "--split", "all", "--checkpoint", tmp_path / "e2e",
+                 "--mode", "end2end", "--any-free", "--limit", "2")
+    assert result.exit_code == 0 and "any collision-free object" in result.output, result.output
+    result = run("eval", "grasp", "--data", SAMPLE_SIM, "--split", "all", "--checkpoint", tmp_path / "e2e",
+                 "--mode", "oracle", "--any-free")
+    assert result.exit_code == 1
 
 
 def test_bad_inputs_give_one_line(tmp_path: Path):

@@ -47,12 +47,28 @@ def test_oracle_query_targets_a_collision_free_object(samples):
         assert bool(s.collision_free[pos]) and query.truths
 
 
-def test_end2end_truths_are_surface_grasps(samples):
+def test_end2end_scores_the_same_target_as_oracle(samples):
+    asked = 0
     for s in samples:
-        query = make_query(s, "end2end")
+        oracle, end2end = make_query(s, "oracle"), make_query(s, "end2end")
+        assert (oracle is None) == (end2end is None)
+        if oracle is not None:
+            asked += 1
+            assert end2end.k is None and end2end.truths == oracle.truths
+    assert asked > 10
+
+
+def test_any_free_end2end_accepts_every_surface_grasp(samples):
+    wider = 0
+    for s in samples:
+        query = make_query(s, "end2end", any_free=True)
         if query is not None:
             surface = [g for g, f in zip(s.grasps, s.targets["surface"].tolist()) if f]
             assert query.truths == surface
+            wider += len(query.truths) > len(make_query(s, "end2end").truths)
+    assert wider > 0
+    with pytest.raises(ValueError, match="end2end only"):
+        make_query(samples[0], "oracle", any_free=True)
 
 
 def test_perfect_and_useless_detectors(samples):

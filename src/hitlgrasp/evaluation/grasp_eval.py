@@ -30,24 +30,29 @@ def oracle_target(sample: GraspSample) -> int | None:
     return min(free, key=lambda p: int(sample.object_index[p])) if free else None
 
 
-def make_query(sample: GraspSample, mode: str) -> GraspQuery | None:
-    """oracle: k = that object's box, correct = its grasps; end2end: correct = any collision-free object's grasps."""
+def make_query(sample: GraspSample, mode: str, any_free: bool = False) -> GraspQuery | None:
+    """The same target object in both modes (the paper scores every row against "the collision-free
+    object"): ``oracle`` gives its box as k, ``end2end`` gives no k. ``any_free`` is a lenient variant
+    for end2end that accepts a grasp on any collision-free object."""
+    if mode not in MODES:
+        raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
     objects = sample.targets["object"].tolist()
-    if mode == "oracle":
-        pos = oracle_target(sample)
-        if pos is None:
-            return None
-        index = int(sample.object_index[pos])
-        return GraspQuery(sample.object_boxes[pos], [g for g, o in zip(sample.grasps, objects) if o == index])
-    if mode == "end2end":
+    if any_free:
+        if mode != "end2end":
+            raise ValueError("any_free applies to end2end only: oracle must hit the object it is given")
         free = {int(i) for i, f in zip(sample.object_index, sample.collision_free) if f}
         truths = [g for g, o in zip(sample.grasps, objects) if o in free]
         return GraspQuery(None, truths) if truths else None
-    raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+    pos = oracle_target(sample)
+    if pos is None:
+        return None
+    index = int(sample.object_index[pos])
+    k = sample.object_boxes[pos] if mode == "oracle" else None
+    return GraspQuery(k, [g for g, o in zip(sample.grasps, objects) if o == index])
 
 
 def evaluate_grasps(model: GraspDetector, samples: Iterable[GraspSample], mode: str, batch_size: int = 8,
-                    progress: bool = False, total: int | None = None) -> dict[str, float]:
+                    progress: bool = False, total: int | None = None, any_free: bool = False) -> dict[str, float]:
     """Percentages R@1..10 and P@1..10, plus ``images`` scored and ``skipped`` (no valid target)."""
     model.eval()
     predictions, truths, skipped, batch = [], [], 0, []
@@ -62,7 +67,7 @@ def evaluate_grasps(model: GraspDetector, samples: Iterable[GraspSample], mode: 
 
     disable = None if progress else True  # None: a bar on a terminal, none in a log file
     for sample in tqdm(samples, total=total, desc=f"eval {mode}", disable=disable, leave=False):
-        query = make_query(sample, mode)
+        query = make_query(sample, mode, any_free)
         if query is None:
             skipped += 1
             continue

@@ -10,6 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import torch
+import torch.nn.functional as F
 from safetensors.torch import load_file
 from torch import nn
 from torchvision.models import resnet50, resnet101
@@ -21,18 +22,41 @@ def conv_bn(cin: int, cout: int, stride: int) -> nn.Sequential:
 
 
 class CompactC4(nn.Module):
-    """Three stride-2 stages and a residual block: a stride-8 map for 320x240 images in tens of ms on a CPU."""
+    """Three stride-2 stages and a residual block: a stride-8 map for 320x240 images in tens of ms on a CPU.
+
+    A fourth channel count adds a stride-16 context stage whose output is upsampled and added back,
+    so that each stride-8 cell also sees most of the object it lies on (which part of it is graspable
+    depends on what the object is, not on the few pixels under the grasp).
+    """
 
     def __init__(self, channels: tuple[int, ...]):
         super().__init__()
-        c1, c2, c3 = channels
+        if len(channels) not in (3, 4):
+            raise ValueError(f"compact backbone takes 3 or 4 channel counts, got {channels}")
+        c1, c2, c3 = channels[:3]
         self.body = nn.Sequential(conv_bn(3, c1, 2), conv_bn(c1, c2, 2), conv_bn(c2, c2, 1), conv_bn(c2, c3, 2),
                                   BasicBlock(c3, c3))
+        self.context = ContextStage(c3, channels[3]) if len(channels) == 4 else None
         self.out_channels = c3
         self.stride = 8
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return self.body(x)
+        z = self.body(x)
+        return self.context(z) if self.context is not None else z
+
+
+class ContextStage(nn.Module):
+    """Stride-16 residual blocks, upsampled and added to the stride-8 map (a one-level top-down path)."""
+
+    def __init__(self, channels: int, wide: int):
+        super().__init__()
+        down = nn.Sequential(nn.Conv2d(channels, wide, 1, 2, bias=False), nn.BatchNorm2d(wide))
+        self.blocks = nn.Sequential(BasicBlock(channels, wide, stride=2, downsample=down), BasicBlock(wide, wide))
+        self.lateral = nn.Conv2d(wide, channels, 1)
+
+    def forward(self, z: torch.Tensor) -> torch.Tensor:
+        context = self.lateral(self.blocks(z))
+        return z + F.interpolate(context, size=z.shape[2:], mode="bilinear", align_corners=False)
 
 
 class MlpC5(nn.Module):

@@ -24,6 +24,7 @@ class GraspDetectorConfig:
     anchor_sizes: tuple[int, ...] = (11, 15, 20, 27, 36)
     anchor_ratios: tuple[float, ...] = (0.25, 0.45, 0.8)
     roi_context: float = 1.2  # pool a square of this many times the box's longer side
+    roi_sampling: int = 2  # RoIAlign points per bin and axis; its CPU backward costs in proportion to their square
     rpn_batch_per_image: int = 256
     rpn_pre_nms_train: int = 1000
     rpn_post_nms_train: int = 300

@@ -42,9 +42,7 @@ class GraspDetector(nn.Module):
                               {"training": config.rpn_pre_nms_train, "testing": config.rpn_pre_nms_test},
                               {"training": config.rpn_post_nms_train, "testing": config.rpn_post_nms_test},
                               config.rpn_nms, config.iou_threshold, config.tiou_threshold)
-        self.roi_head = GraspRoIHead(c5, config.roi_size, c4.stride, config.roi_positives, config.roi_negatives,
-                                     config.iou_threshold, config.tiou_threshold, config.surface_head,
-                                     config.roi_context)
+        self.roi_head = GraspRoIHead(c5, c4.stride, config)
         self.register_buffer("mean", torch.tensor(IMAGE_MEAN).view(1, 3, 1, 1), persistent=False)
         self.register_buffer("std", torch.tensor(IMAGE_STD).view(1, 3, 1, 1), persistent=False)
 

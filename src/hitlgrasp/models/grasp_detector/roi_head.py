@@ -8,6 +8,7 @@ from torch import Tensor, nn
 from torchvision.models.detection._utils import BoxCoder, Matcher
 from torchvision.ops import box_iou, roi_align
 
+from hitlgrasp.models.grasp_detector.config import GraspDetectorConfig
 from hitlgrasp.models.grasp_detector.kgpn import tiou
 from hitlgrasp.structures.grasp import NUM_ANGLE_CLASSES
 
@@ -19,22 +20,23 @@ def square_context(boxes: Tensor, context: float) -> Tensor:
 
 
 class GraspRoIHead(nn.Module):
-    def __init__(self, c5: nn.Module, roi_size: int, stride: int, positives: int, negatives: int,
-                 iou_threshold: float, tiou_threshold: float, surface_head: bool, context: float = 1.2):
+    def __init__(self, c5: nn.Module, stride: int, config: GraspDetectorConfig):
         super().__init__()
-        self.c5, self.roi_size, self.scale, self.context = c5, roi_size, 1.0 / stride, context
-        self.positives, self.negatives = positives, negatives
-        self.tiou_threshold = tiou_threshold
-        self.matcher = Matcher(iou_threshold, iou_threshold, allow_low_quality_matches=False)
+        self.c5, self.scale = c5, 1.0 / stride
+        self.roi_size, self.context, self.sampling = config.roi_size, config.roi_context, config.roi_sampling
+        self.positives, self.negatives = config.roi_positives, config.roi_negatives
+        self.tiou_threshold = config.tiou_threshold
+        self.matcher = Matcher(config.iou_threshold, config.iou_threshold, allow_low_quality_matches=False)
         self.box_coder = BoxCoder((10.0, 10.0, 5.0, 5.0))
         self.orientation = nn.Linear(c5.out_dim, NUM_ANGLE_CLASSES)
         self.box = nn.Linear(c5.out_dim, 4)
-        self.surface = nn.Linear(c5.out_dim, 1) if surface_head else None
+        self.surface = nn.Linear(c5.out_dim, 1) if config.surface_head else None
 
     def features(self, fmap: Tensor, proposals: list[Tensor]) -> Tensor:
         """Pool a square around each proposal: its box is unrotated, the grasp may stand at any angle."""
         squares = [square_context(p, self.context) for p in proposals]
-        pooled = roi_align(fmap, squares, self.roi_size, spatial_scale=self.scale, sampling_ratio=2, aligned=True)
+        pooled = roi_align(fmap, squares, self.roi_size, spatial_scale=self.scale, sampling_ratio=self.sampling,
+                           aligned=True)
         return self.c5(pooled)
 
     def sample(self, proposals: list[Tensor], targets: list[dict[str, Tensor]], generator: torch.Generator | None):
