@@ -41,9 +41,12 @@ class GraspTask:
         return model(images, targets, ks, generator)
 
     def validate(self, model: nn.Module) -> dict[str, float]:
+        """K-GPN: oracle R@1. End2End: R@1 on any collision-free object, since which object the test
+        designates is something it cannot learn, and picking checkpoints on that guess would add noise."""
         if self.val_set is None or len(self.val_set) == 0:
             return {}
         mode = "oracle" if self.config.use_k else "end2end"
         count = min(self.val_images, len(self.val_set))
-        metrics = evaluate_grasps(model, (self.val_set[i] for i in range(count)), mode)
+        metrics = evaluate_grasps(model, (self.val_set[i] for i in range(count)), mode,
+                                  any_free=not self.config.use_k)
         return {k: metrics[k] for k in ("R@1", "R@5", "P@1")}

@@ -1,0 +1,74 @@
+"""Why K-GPN's top-1 grasp misses, in oracle mode: which kind of miss, and where the first hit ranks.
+
+    .venv/bin/python benchmarks/grasp_failures.py --data data/sim [--split test] [--checkpoint CKPT]
+
+A miss is put in the first kind that fits: a grasp of another object; centre outside k's box;
+centre more than FAR_PX from every label of the target ("wrong part": usually a part that the
+catalogue marks as not graspable, or one hidden under another object); the nearest label's angle
+30 degrees or more away; else the rectangle's size or shape.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from collections import Counter
+from pathlib import Path
+
+import torch
+
+from hitlgrasp.data.grasp_dataset import GraspDataset
+from hitlgrasp.evaluation.grasp_eval import make_query
+from hitlgrasp.models.grasp_detector.io import load_detector
+from hitlgrasp.paths import DEFAULT_GRASP_WEIGHTS
+from hitlgrasp.structures.grasp import ANGLE_THRESHOLD_DEG, Grasp, angle_difference, matches_any
+
+FAR_PX = 8.0
+
+
+def miss_kind(pred: Grasp, truths: list[Grasp], all_grasps: list[Grasp], k: list[float]) -> str:
+    if matches_any(pred, all_grasps):
+        return "another object's grasp"
+    if not (k[0] <= pred.x <= k[2] and k[1] <= pred.y <= k[3]):
+        return "centre outside k"
+    nearest = min(truths, key=lambda t: math.hypot(t.x - pred.x, t.y - pred.y))
+    if math.hypot(nearest.x - pred.x, nearest.y - pred.y) > FAR_PX:
+        return "wrong part (no label within 8 px)"
+    if angle_difference(pred.theta, nearest.theta) >= ANGLE_THRESHOLD_DEG:
+        return "angle off"
+    return "size or shape off"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--data", type=Path, required=True)
+    parser.add_argument("--split", default="test")
+    parser.add_argument("--checkpoint", type=Path, default=DEFAULT_GRASP_WEIGHTS["oracle"])
+    args = parser.parse_args()
+    torch.set_num_threads(2)
+    model = load_detector(args.checkpoint)
+    data = GraspDataset(args.data, args.split, model.config.width, model.config.height)
+    kinds: Counter[str] = Counter()
+    first_hit: Counter[str] = Counter()
+    for i in range(len(data)):
+        sample = data[i]
+        query = make_query(sample, "oracle")
+        if query is None:
+            continue
+        ranked = [p.grasp for p in model.predict(sample.image[None], [query.k], top=10)[0]]
+        hits = [matches_any(g, query.truths) for g in ranked]
+        first_hit[str(hits.index(True) + 1) if any(hits) else "none in top 10"] += 1
+        if not ranked:
+            kinds["no grasp predicted"] += 1
+        elif hits[0]:
+            kinds["top-1 correct"] += 1
+        else:
+            kinds[miss_kind(ranked[0], query.truths, sample.grasps, query.k.tolist())] += 1
+    total = sum(kinds.values())
+    print(f"{total} images; top-1: " + ", ".join(f"{k} {v}" for k, v in kinds.most_common()))
+    print("rank of the first correct grasp: " + ", ".join(f"{k}: {v}" for k, v in sorted(
+        first_hit.items(), key=lambda item: (not item[0].isdigit(), int(item[0]) if item[0].isdigit() else 0))))
+
+
+if __name__ == "__main__":
+    main()
