@@ -33,7 +33,7 @@ def miss_kind(pred: Grasp, truths: list[Grasp], all_grasps: list[Grasp], k: list
         return "centre outside k"
     nearest = min(truths, key=lambda t: math.hypot(t.x - pred.x, t.y - pred.y))
     if math.hypot(nearest.x - pred.x, nearest.y - pred.y) > FAR_PX:
-        return "wrong part (no label within 8 px)"
+        return f"wrong part (no label within {FAR_PX:g} px)"
     if angle_difference(pred.theta, nearest.theta) >= ANGLE_THRESHOLD_DEG:
         return "angle off"
     return "size or shape off"
@@ -49,7 +49,7 @@ def main() -> None:
     model = load_detector(args.checkpoint)
     data = GraspDataset(args.data, args.split, model.config.width, model.config.height)
     kinds: Counter[str] = Counter()
-    first_hit: Counter[str] = Counter()
+    first_hit: Counter[int] = Counter()  # 0: no correct grasp in the top 10
     for i in range(len(data)):
         sample = data[i]
         query = make_query(sample, "oracle")
@@ -57,7 +57,7 @@ def main() -> None:
             continue
         ranked = [p.grasp for p in model.predict(sample.image[None], [query.k], top=10)[0]]
         hits = [matches_any(g, query.truths) for g in ranked]
-        first_hit[str(hits.index(True) + 1) if any(hits) else "none in top 10"] += 1
+        first_hit[hits.index(True) + 1 if any(hits) else 0] += 1
         if not ranked:
             kinds["no grasp predicted"] += 1
         elif hits[0]:
@@ -66,8 +66,8 @@ def main() -> None:
             kinds[miss_kind(ranked[0], query.truths, sample.grasps, query.k.tolist())] += 1
     total = sum(kinds.values())
     print(f"{total} images; top-1: " + ", ".join(f"{k} {v}" for k, v in kinds.most_common()))
-    print("rank of the first correct grasp: " + ", ".join(f"{k}: {v}" for k, v in sorted(
-        first_hit.items(), key=lambda item: (not item[0].isdigit(), int(item[0]) if item[0].isdigit() else 0))))
+    ranks = [f"{rank}: {first_hit[rank]}" for rank in sorted(first_hit) if rank > 0]
+    print("rank of the first correct grasp: " + ", ".join(ranks + [f"none in top 10: {first_hit[0]}"]))
 
 
 if __name__ == "__main__":
