@@ -18,7 +18,7 @@ from pathlib import Path
 import torch
 
 from hitlgrasp.data.grasp_dataset import GraspDataset
-from hitlgrasp.evaluation.grasp_eval import make_query
+from hitlgrasp.evaluation.grasp_eval import centre_in_box, make_query
 from hitlgrasp.models.grasp_detector.io import load_detector
 from hitlgrasp.paths import DEFAULT_GRASP_WEIGHTS
 from hitlgrasp.structures.grasp import ANGLE_THRESHOLD_DEG, Grasp, angle_difference, matches_any
@@ -29,7 +29,7 @@ FAR_PX = 8.0
 def miss_kind(pred: Grasp, truths: list[Grasp], all_grasps: list[Grasp], k: list[float]) -> str:
     if matches_any(pred, all_grasps):
         return "another object's grasp"
-    if not (k[0] <= pred.x <= k[2] and k[1] <= pred.y <= k[3]):
+    if not centre_in_box(pred, k, margin=0.0):
         return "centre outside k"
     nearest = min(truths, key=lambda t: math.hypot(t.x - pred.x, t.y - pred.y))
     if math.hypot(nearest.x - pred.x, nearest.y - pred.y) > FAR_PX:

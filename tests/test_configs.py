@@ -7,7 +7,7 @@ from hitlgrasp.models.grasp_detector import GraspDetector, GraspDetectorConfig
 from hitlgrasp.models.grasp_detector.io import read_run_config
 from hitlgrasp.paths import CONFIGS
 
-FILES = sorted(CONFIGS.rglob("grasp_*.json")) + sorted((CONFIGS / "pilots").glob("*.json"))
+FILES = sorted(CONFIGS.rglob("*.json"))
 
 
 def test_configs_are_found():

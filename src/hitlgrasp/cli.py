@@ -192,8 +192,6 @@ def eval_grasp_command(data_root: Path, split: str, checkpoint: Path | None, mod
         fail([str(p) for p in err.problems])
     if mode == "oracle" and not model.config.use_k:
         fail(f"{checkpoint} is an End2End model (no k); use --mode end2end or a K-GPN checkpoint")
-    if any_free and mode != "end2end":
-        fail("--any-free applies to --mode end2end only: oracle must hit the object it is given")
     count = min(limit or len(dataset), len(dataset))
     try:
         metrics = evaluate_grasps(model, (dataset[i] for i in range(count)), mode, progress=True, total=count,

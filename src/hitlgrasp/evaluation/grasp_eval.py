@@ -84,7 +84,8 @@ def evaluate_grasps(model: GraspDetector, samples: Iterable[GraspSample], mode: 
 K_BOX_MARGIN = 4.0  # pixels a grasp centre may lie outside k's box and still count as on it
 
 
-def _inside(grasp: Grasp, box: list[float], margin: float = K_BOX_MARGIN) -> bool:
+def centre_in_box(grasp: Grasp, box: list[float], margin: float = K_BOX_MARGIN) -> bool:
+    """Whether the grasp's centre lies in ``box``, give or take ``margin`` pixels."""
     return box[0] - margin <= grasp.x <= box[2] + margin and box[1] - margin <= grasp.y <= box[3] + margin
 
 
@@ -102,5 +103,5 @@ def k_following(model: GraspDetector, samples: Iterable[GraspSample], top: int =
             box = sample.object_boxes[pos].tolist()
             ranked = model.predict(sample.image[None], [sample.object_boxes[pos]], top=top)[0]
             tried += 1
-            followed += bool(ranked) and all(_inside(p.grasp, box) for p in ranked)
+            followed += bool(ranked) and all(centre_in_box(p.grasp, box) for p in ranked)
     return followed, tried
