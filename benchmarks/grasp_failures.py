@@ -1,4 +1,5 @@
-"""Why K-GPN's top-1 grasp misses, in oracle mode: which kind of miss, and where the first hit ranks.
+"""Why K-GPN's top-1 grasp misses, in oracle mode: which kind of miss, where the first hit ranks,
+and which target classes miss most.
 
     .venv/bin/python benchmarks/grasp_failures.py --data data/sim [--split test] [--checkpoint CKPT]
 
@@ -18,7 +19,7 @@ from pathlib import Path
 import torch
 
 from hitlgrasp.data.grasp_dataset import GraspDataset
-from hitlgrasp.evaluation.grasp_eval import centre_in_box, make_query
+from hitlgrasp.evaluation.grasp_eval import centre_in_box, make_query, oracle_target
 from hitlgrasp.models.grasp_detector.io import load_detector
 from hitlgrasp.paths import DEFAULT_GRASP_WEIGHTS
 from hitlgrasp.structures.grasp import ANGLE_THRESHOLD_DEG, Grasp, angle_difference, matches_any
@@ -50,6 +51,8 @@ def main() -> None:
     data = GraspDataset(args.data, args.split, model.config.width, model.config.height)
     kinds: Counter[str] = Counter()
     first_hit: Counter[int] = Counter()  # 0: no correct grasp in the top 10
+    targets: Counter[str] = Counter()
+    class_misses: Counter[str] = Counter()
     for i in range(len(data)):
         sample = data[i]
         query = make_query(sample, "oracle")
@@ -57,6 +60,10 @@ def main() -> None:
             continue
         ranked = [p.grasp for p in model.predict(sample.image[None], [query.k], top=10)[0]]
         hits = [matches_any(g, query.truths) for g in ranked]
+        target = int(sample.object_index[oracle_target(sample)])
+        name = next(o.name for o in sample.scene.objects if o.index == target)
+        targets[name] += 1
+        class_misses[name] += not (hits and hits[0])
         first_hit[hits.index(True) + 1 if any(hits) else 0] += 1
         if not ranked:
             kinds["no grasp predicted"] += 1
@@ -68,6 +75,8 @@ def main() -> None:
     print(f"{total} images; top-1: " + ", ".join(f"{k} {v}" for k, v in kinds.most_common()))
     ranks = [f"{rank}: {first_hit[rank]}" for rank in sorted(first_hit) if rank > 0]
     print("rank of the first correct grasp: " + ", ".join(ranks + [f"none in top 10: {first_hit[0]}"]))
+    worst = [f"{name} {class_misses[name]}/{targets[name]}" for name, _ in class_misses.most_common(8)]
+    print("top-1 misses by target class (most first): " + ", ".join(worst))
 
 
 if __name__ == "__main__":

@@ -8,6 +8,8 @@ from pathlib import Path
 
 from hitlgrasp.configuration import dataclass_from_json
 
+TRAIN_K = ("free", "any")
+
 
 @dataclass
 class GraspDetectorConfig:
@@ -31,8 +33,11 @@ class GraspDetectorConfig:
     rpn_pre_nms_test: int = 400
     rpn_post_nms_test: int = 100
     rpn_nms: float = 0.7
+    object_context: int = 0  # K-GPN only: width of the pooled embedding of the whole box k (0: none)
+    train_k: str = "free"  # the k drawn in training: a collision-free object with grasps, or "any" with grasps
     roi_positives: int = 128
     roi_negatives: int = 128
+    roi_hard_negatives: int = 0  # of those, how many are the best-scoring negatives (online hard example mining)
     roi_size: int = 7
     head_dim: int = 256
     detections_per_image: int = 20
@@ -40,6 +45,10 @@ class GraspDetectorConfig:
     tiou_threshold: float = 0.5
     iou_threshold: float = 0.5
     extra: dict = field(default_factory=dict)  # free-form notes carried with a trained model
+
+    def __post_init__(self) -> None:
+        if self.train_k not in TRAIN_K:
+            raise ValueError(f"train_k must be one of {TRAIN_K}, got {self.train_k!r}")
 
     def to_json(self) -> dict:
         return asdict(self)

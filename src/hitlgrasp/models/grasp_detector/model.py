@@ -42,7 +42,7 @@ class GraspDetector(nn.Module):
                               {"training": config.rpn_pre_nms_train, "testing": config.rpn_pre_nms_test},
                               {"training": config.rpn_post_nms_train, "testing": config.rpn_post_nms_test},
                               config.rpn_nms, config.iou_threshold, config.tiou_threshold)
-        self.roi_head = GraspRoIHead(c5, c4.stride, config)
+        self.roi_head = GraspRoIHead(c5, c4.out_channels, c4.stride, config)
         self.register_buffer("mean", torch.tensor(IMAGE_MEAN).view(1, 3, 1, 1), persistent=False)
         self.register_buffer("std", torch.tensor(IMAGE_STD).view(1, 3, 1, 1), persistent=False)
 
@@ -96,7 +96,7 @@ class GraspDetector(nn.Module):
         self.rpn.train(was_training)
         results = []
         top = top or self.config.detections_per_image
-        for out in self.roi_head.predict(fused, proposals):
+        for out in self.roi_head.predict(fused, proposals, k_list):
             keep = nms(out["boxes"], out["score"], self.config.output_nms)[:top]
             ranked = []
             for i in keep.tolist():

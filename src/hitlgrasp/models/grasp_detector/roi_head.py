@@ -10,6 +10,7 @@ from torchvision.ops import box_iou, roi_align
 
 from hitlgrasp.models.grasp_detector.config import GraspDetectorConfig
 from hitlgrasp.models.grasp_detector.kgpn import tiou
+from hitlgrasp.models.grasp_detector.object_context import ObjectContext
 from hitlgrasp.structures.grasp import NUM_ANGLE_CLASSES
 
 
@@ -20,31 +21,38 @@ def square_context(boxes: Tensor, context: float) -> Tensor:
 
 
 class GraspRoIHead(nn.Module):
-    def __init__(self, c5: nn.Module, stride: int, config: GraspDetectorConfig):
+    def __init__(self, c5: nn.Module, in_channels: int, stride: int, config: GraspDetectorConfig):
         super().__init__()
         self.c5, self.scale = c5, 1.0 / stride
         self.roi_size, self.context, self.sampling = config.roi_size, config.roi_context, config.roi_sampling
         self.positives, self.negatives = config.roi_positives, config.roi_negatives
+        self.hard_negatives = min(config.roi_hard_negatives, config.roi_negatives)
         self.tiou_threshold = config.tiou_threshold
         self.matcher = Matcher(config.iou_threshold, config.iou_threshold, allow_low_quality_matches=False)
         self.box_coder = BoxCoder((10.0, 10.0, 5.0, 5.0))
         self.orientation = nn.Linear(c5.out_dim, NUM_ANGLE_CLASSES)
         self.box = nn.Linear(c5.out_dim, 4)
         self.surface = nn.Linear(c5.out_dim, 1) if config.surface_head else None
+        self.object_context = (ObjectContext(in_channels, config.roi_size, c5.out_dim, config.object_context, stride)
+                               if config.use_k and config.object_context else None)
 
-    def features(self, fmap: Tensor, proposals: list[Tensor]) -> Tensor:
+    def features(self, fmap: Tensor, proposals: list[Tensor], k_boxes: list[Tensor | None]) -> Tensor:
         """Pool a square around each proposal: its box is unrotated, the grasp may stand at any angle."""
         squares = [square_context(p, self.context) for p in proposals]
         pooled = roi_align(fmap, squares, self.roi_size, spatial_scale=self.scale, sampling_ratio=self.sampling,
                            aligned=True)
-        return self.c5(pooled)
+        regions = self.c5(pooled)
+        if self.object_context is None:
+            return regions
+        return self.object_context(fmap, regions, proposals, k_boxes)
 
-    def sample(self, proposals: list[Tensor], targets: list[dict[str, Tensor]], generator: torch.Generator | None):
-        """Algorithm 1 for the second stage: 128 positives, 128 negatives per image."""
+    def sample(self, candidates: list[Tensor], targets: list[dict[str, Tensor]], generator: torch.Generator | None,
+               scores: list[Tensor] | None = None):
+        """Algorithm 1 for the second stage: 128 positives, 128 negatives per image. ``candidates`` are the
+        proposals with the ground truth appended; ``scores``, their ranking scores, pick hard negatives."""
         rois, classes, box_targets, surfaces = [], [], [], []
-        for props, target in zip(proposals, targets):
+        for i, (props, target) in enumerate(zip(candidates, targets)):
             gt = target["boxes"]
-            props = torch.cat([props, gt]) if gt.numel() else props
             if gt.numel() == 0:
                 matched = torch.full((len(props),), -1, dtype=torch.long, device=props.device)
             else:
@@ -58,7 +66,7 @@ class GraspRoIHead(nn.Module):
             pos_idx = torch.nonzero(positive).squeeze(1)
             neg_idx = torch.nonzero(~positive).squeeze(1)
             pos_idx = pos_idx[torch.randperm(len(pos_idx), generator=generator)[: self.positives]]
-            neg_idx = neg_idx[torch.randperm(len(neg_idx), generator=generator)[: self.negatives]]
+            neg_idx = self._pick_negatives(neg_idx, scores[i] if scores is not None else None, generator)
             keep = torch.cat([pos_idx, neg_idx])
             gt_idx = matched[pos_idx]
             cls = torch.zeros(len(keep), dtype=torch.long, device=props.device)
@@ -70,10 +78,27 @@ class GraspRoIHead(nn.Module):
             surfaces.append(target["surface"][gt_idx])
         return rois, classes, box_targets, surfaces
 
+    def _pick_negatives(self, negatives: Tensor, scores: Tensor | None, generator: torch.Generator | None) -> Tensor:
+        """The ``hard_negatives`` best-scoring negatives (what the top-1 ranking would wrongly pick first),
+        then random ones up to the quota."""
+        shuffled = negatives[torch.randperm(len(negatives), generator=generator)]
+        if scores is None or not self.hard_negatives:
+            return shuffled[: self.negatives]
+        hard = negatives[scores[negatives].argsort(descending=True)[: self.hard_negatives]]
+        rest = shuffled[~torch.isin(shuffled, hard)][: self.negatives - len(hard)]
+        return torch.cat([hard, rest])
+
     def loss(self, fmap: Tensor, proposals: list[Tensor], targets: list[dict[str, Tensor]],
              generator: torch.Generator | None = None) -> dict[str, Tensor]:
-        rois, classes, box_targets, surfaces = self.sample([p.detach() for p in proposals], targets, generator)
-        feats = self.features(fmap, rois)
+        candidates = [torch.cat([p.detach(), t["boxes"]]) for p, t in zip(proposals, targets)]
+        ks = [t.get("k") for t in targets]
+        scores = None
+        if self.hard_negatives:
+            with torch.no_grad():
+                ranking = self._confidences(self.features(fmap.detach(), candidates, ks))["score"]
+            scores = list(ranking.split([len(c) for c in candidates]))
+        rois, classes, box_targets, surfaces = self.sample(candidates, targets, generator, scores)
+        feats = self.features(fmap, rois, ks)
         cls = torch.cat(classes)
         logits = self.orientation(feats)
         losses = {"loss_orientation": F.cross_entropy(logits, cls)}
@@ -89,21 +114,22 @@ class GraspRoIHead(nn.Module):
                                       / n_pos)
         return losses
 
-    def predict(self, fmap: Tensor, proposals: list[Tensor]) -> list[dict[str, Tensor]]:
+    def predict(self, fmap: Tensor, proposals: list[Tensor], k_boxes: list[Tensor | None]) -> list[dict[str, Tensor]]:
         """Per image: boxes, angle classes, grasp confidence, surface confidence and the ranking score."""
-        feats = self.features(fmap, proposals)
+        feats = self.features(fmap, proposals, k_boxes)
+        conf = self._confidences(feats)
+        conf["boxes"] = self.box_coder.decode_single(self.box(feats), torch.cat(proposals))
+        sizes = [len(p) for p in proposals]
+        per_image = {name: values.split(sizes) for name, values in conf.items()}
+        return [{name: parts[i] for name, parts in per_image.items()} for i in range(len(proposals))]
+
+    def _confidences(self, feats: Tensor) -> dict[str, Tensor]:
+        """Angle class, grasp and surface confidence, and the ranking score: their mean, as the paper ranks."""
         probs = F.softmax(self.orientation(feats), dim=1)
         angle_prob, angle_cls = probs[:, 1:].max(dim=1)
         grasp_conf = 1.0 - probs[:, 0]
         surface = (torch.sigmoid(self.surface(feats).squeeze(1)) if self.surface is not None
                    else torch.ones_like(grasp_conf))
         score = (grasp_conf + surface) / 2 if self.surface is not None else grasp_conf
-        boxes = self.box_coder.decode_single(self.box(feats), torch.cat(proposals))
-        out, start = [], 0
-        for props in proposals:
-            end = start + len(props)
-            out.append({"boxes": boxes[start:end], "classes": angle_cls[start:end] + 1,
-                        "angle_prob": angle_prob[start:end], "grasp_conf": grasp_conf[start:end],
-                        "surface_conf": surface[start:end], "score": score[start:end]})
-            start = end
-        return out
+        return {"classes": angle_cls + 1, "angle_prob": angle_prob, "grasp_conf": grasp_conf,
+                "surface_conf": surface, "score": score}

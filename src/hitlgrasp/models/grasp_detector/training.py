@@ -11,11 +11,12 @@ from hitlgrasp.models.grasp_detector.config import GraspDetectorConfig
 from hitlgrasp.models.grasp_detector.model import GraspDetector
 
 
-def choose_k(sample: GraspSample, generator: torch.Generator) -> Tensor | None:
-    """The grounded box during training: a random collision-free object with grasps (any object if none)."""
+def choose_k(sample: GraspSample, generator: torch.Generator, among: str = "free") -> Tensor | None:
+    """The grounded box during training: a random object with grasps, collision-free ones only when
+    ``among`` is "free" (any object if none is); "any" also trains on objects something rests on."""
     candidates = sample.positions_with_grasps()
     free = [p for p in candidates if sample.collision_free[p]]
-    pool = free or candidates
+    pool = (free if among == "free" else []) or candidates
     if not pool:
         return None
     return sample.object_boxes[pool[int(torch.randint(len(pool), (1,), generator=generator))]]
@@ -37,7 +38,7 @@ class GraspTask:
     def batch_loss(self, model: nn.Module, batch: list[GraspSample], generator: torch.Generator) -> dict[str, Tensor]:
         images = torch.stack([s.image for s in batch])
         targets = [s.targets for s in batch]
-        ks = [choose_k(s, generator) for s in batch] if self.config.use_k else None
+        ks = [choose_k(s, generator, self.config.train_k) for s in batch] if self.config.use_k else None
         return model(images, targets, ks, generator)
 
     def validate(self, model: nn.Module) -> dict[str, float]:

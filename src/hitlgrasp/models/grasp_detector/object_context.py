@@ -1,0 +1,50 @@
+"""What the grounded object looks like as a whole, and where each grasp lies on it.
+
+Which part of an object is graspable depends on what the object is (a watch is held by its face,
+a wrench by its shaft, a notebook at the middle of a rim), and a grasp's own pooled square only
+sees the few pixels around it. K-GPN therefore also pools the whole box k once per image into an
+embedding, and gives every region of interest that embedding with its position inside k.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import Tensor, nn
+from torchvision.ops import roi_align
+
+GEOMETRY = 4  # region centre (x, y) in k's frame, region width and height over k's
+
+
+def position_in_box(boxes: Tensor, k: Tensor) -> Tensor:
+    """(N, 4): each box's centre in k's unit frame and its size over k's, clamped to a sane range."""
+    size = (k[2:] - k[:2]).clamp(min=1.0)
+    centre = ((boxes[:, :2] + boxes[:, 2:]) / 2 - k[:2]) / size
+    extent = (boxes[:, 2:] - boxes[:, :2]) / size
+    return torch.cat([centre, extent], dim=1).clamp(-1.0, 2.0)
+
+
+class ObjectContext(nn.Module):
+    """Per region: [its own C5 vector | k's embedding | its position in k], mixed back to C5's width."""
+
+    def __init__(self, in_channels: int, roi_size: int, region_dim: int, dim: int, stride: int):
+        super().__init__()
+        self.roi_size, self.scale = roi_size, 1.0 / stride
+        self.encode = nn.Sequential(nn.Flatten(), nn.Linear(in_channels * roi_size * roi_size, dim),
+                                    nn.ReLU(inplace=True))
+        self.mix = nn.Sequential(nn.Linear(region_dim + dim + GEOMETRY, region_dim), nn.ReLU(inplace=True))
+        self.dim = dim
+
+    def forward(self, fmap: Tensor, regions: Tensor, boxes: list[Tensor], k_boxes: list[Tensor | None]) -> Tensor:
+        """``regions``: C5 vectors of all images' ``boxes`` in order; an image without k gets zeros."""
+        given = [i for i, k in enumerate(k_boxes) if k is not None]
+        embedding = fmap.new_zeros(len(k_boxes), self.dim)
+        if given:
+            ks = [k_boxes[i].to(fmap).view(1, 4) for i in given]
+            pooled = roi_align(fmap[given], ks, self.roi_size, spatial_scale=self.scale, sampling_ratio=1,
+                               aligned=True)
+            embedding = embedding.index_copy(0, torch.tensor(given, device=fmap.device), self.encode(pooled))
+        per_region, geometry = [], []
+        for i, (b, k) in enumerate(zip(boxes, k_boxes)):
+            per_region.append(embedding[i].expand(len(b), -1))
+            geometry.append(position_in_box(b, k.to(b)) if k is not None else b.new_zeros(len(b), GEOMETRY))
+        return self.mix(torch.cat([regions, torch.cat(per_region), torch.cat(geometry)], dim=1))

@@ -1,0 +1,61 @@
+import pytest
+import torch
+
+from hitlgrasp.data.grasp_dataset import GraspDataset
+from hitlgrasp.models.grasp_detector import GraspDetector, GraspDetectorConfig
+from hitlgrasp.models.grasp_detector.object_context import ObjectContext, position_in_box
+from hitlgrasp.models.grasp_detector.training import choose_k
+from tiny import SAMPLE_SIM, tiny_config
+
+
+def test_position_in_box_is_in_k_frame():
+    k = torch.tensor([10.0, 20.0, 50.0, 40.0])
+    boxes = torch.tensor([[25.0, 25.0, 35.0, 35.0], [0.0, 0.0, 400.0, 400.0]])
+    out = position_in_box(boxes, k)
+    assert out[0].tolist() == pytest.approx([0.5, 0.5, 0.25, 0.5])
+    assert out[1].max() <= 2.0 and out[1].min() >= -1.0  # far outside k: clamped
+
+
+def test_object_context_depends_on_k_and_zeroes_without_it():
+    torch.manual_seed(0)
+    context = ObjectContext(in_channels=8, roi_size=4, region_dim=16, dim=12, stride=8).eval()
+    fmap = torch.rand(2, 8, 9, 12)
+    regions = torch.rand(6, 16)
+    boxes = [torch.tensor([[8.0, 8.0, 20.0, 16.0]] * 3), torch.tensor([[30.0, 20.0, 40.0, 30.0]] * 3)]
+    a = context(fmap, regions, boxes, [torch.tensor([0.0, 0.0, 40.0, 30.0]), None])
+    b = context(fmap, regions, boxes, [torch.tensor([40.0, 30.0, 90.0, 70.0]), None])
+    assert a.shape == (6, 16)
+    assert not torch.allclose(a[:3], b[:3])  # the first image's k changed
+    assert torch.allclose(a[3:], b[3:])  # the second has none either time
+
+
+def test_kgpn_with_object_context_trains_and_predicts():
+    torch.manual_seed(0)
+    cfg = tiny_config(object_context=8)
+    sample = GraspDataset(SAMPLE_SIM, None, cfg.width, cfg.height)[0]
+    model = GraspDetector(cfg)
+    losses = model(sample.image[None], [sample.targets], [sample.object_boxes[0]], torch.Generator().manual_seed(0))
+    sum(losses.values()).backward()
+    assert all(p.grad is not None for p in model.roi_head.object_context.parameters())
+    assert model.eval().predict(sample.image[None], [sample.object_boxes[0]], top=3)[0]
+
+
+def test_end2end_ignores_object_context():
+    assert GraspDetector(tiny_config(use_k=False, object_context=8)).roi_head.object_context is None
+
+
+def test_train_k_any_also_draws_objects_that_are_not_free():
+    sample = GraspDataset(SAMPLE_SIM, None, 96, 72)[0]
+    with_grasps = sample.positions_with_grasps()
+    sample.collision_free[:] = False
+    sample.collision_free[with_grasps[0]] = True
+    gen = torch.Generator().manual_seed(0)
+    free_draws = {tuple(choose_k(sample, gen, "free").tolist()) for _ in range(20)}
+    any_draws = {tuple(choose_k(sample, gen, "any").tolist()) for _ in range(40)}
+    assert free_draws == {tuple(sample.object_boxes[with_grasps[0]].tolist())}
+    assert len(any_draws) == len(with_grasps) > 1
+
+
+def test_train_k_rejects_unknown_policy():
+    with pytest.raises(ValueError, match="train_k"):
+        GraspDetectorConfig(train_k="random")
