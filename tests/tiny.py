@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import torch
+
+from hitlgrasp.data.grasp_dataset import GraspDataset, GraspSample
 from hitlgrasp.engine.trainer import TrainSettings
-from hitlgrasp.models.grasp_detector import GraspDetectorConfig
+from hitlgrasp.models.grasp_detector import GraspDetector, GraspDetectorConfig
 from hitlgrasp.paths import SAMPLES
 
 SAMPLE_SIM = SAMPLES / "sim"
@@ -21,3 +24,16 @@ def tiny_settings(**overrides) -> TrainSettings:
     values = dict(epochs=1, batch_size=2, lr=1e-3, warmup_steps=2, limit_batches=2, checkpoint_minutes=60)
     values.update(overrides)
     return TrainSettings(**values)
+
+
+def tiny_kgpn_step(**overrides) -> tuple[GraspDetector, GraspSample]:
+    """A tiny K-GPN after one backward pass on the first sample scene, k = its first object."""
+    torch.manual_seed(0)
+    cfg = tiny_config(**overrides)
+    sample = GraspDataset(SAMPLE_SIM, None, cfg.width, cfg.height)[0]
+    model = GraspDetector(cfg)
+    losses = model(sample.image[None], [sample.targets], [sample.object_boxes[0]], torch.Generator().manual_seed(0))
+    total = sum(losses.values())
+    assert torch.isfinite(total)
+    total.backward()
+    return model, sample

@@ -5,7 +5,7 @@ from hitlgrasp.data.grasp_dataset import GraspDataset
 from hitlgrasp.models.grasp_detector import GraspDetector, GraspDetectorConfig
 from hitlgrasp.models.grasp_detector.object_context import ObjectContext, position_in_box
 from hitlgrasp.models.grasp_detector.training import choose_k
-from tiny import SAMPLE_SIM, tiny_config
+from tiny import SAMPLE_SIM, tiny_config, tiny_kgpn_step
 
 
 def test_position_in_box_is_in_k_frame():
@@ -30,12 +30,7 @@ def test_object_context_depends_on_k_and_zeroes_without_it():
 
 
 def test_kgpn_with_object_context_trains_and_predicts():
-    torch.manual_seed(0)
-    cfg = tiny_config(object_context=8)
-    sample = GraspDataset(SAMPLE_SIM, None, cfg.width, cfg.height)[0]
-    model = GraspDetector(cfg)
-    losses = model(sample.image[None], [sample.targets], [sample.object_boxes[0]], torch.Generator().manual_seed(0))
-    sum(losses.values()).backward()
+    model, sample = tiny_kgpn_step(object_context=8)
     assert all(p.grad is not None for p in model.roi_head.object_context.parameters())
     assert model.eval().predict(sample.image[None], [sample.object_boxes[0]], top=3)[0]
 

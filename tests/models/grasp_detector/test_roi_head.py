@@ -1,10 +1,8 @@
 import torch
 
-from hitlgrasp.data.grasp_dataset import GraspDataset
-from hitlgrasp.models.grasp_detector import GraspDetector
 from hitlgrasp.models.grasp_detector.backbone import MlpC5
 from hitlgrasp.models.grasp_detector.roi_head import GraspRoIHead
-from tiny import SAMPLE_SIM, tiny_config
+from tiny import tiny_config, tiny_kgpn_step
 
 
 def _head(**overrides) -> GraspRoIHead:
@@ -31,12 +29,5 @@ def test_without_hard_negatives_the_pick_ignores_scores():
 
 
 def test_training_with_hard_negatives_backpropagates():
-    torch.manual_seed(0)
-    cfg = tiny_config(roi_hard_negatives=8)
-    sample = GraspDataset(SAMPLE_SIM, None, cfg.width, cfg.height)[0]
-    model = GraspDetector(cfg)
-    losses = model(sample.image[None], [sample.targets], [sample.object_boxes[0]], torch.Generator().manual_seed(0))
-    total = sum(losses.values())
-    assert torch.isfinite(total)
-    total.backward()
+    model, _ = tiny_kgpn_step(roi_hard_negatives=8)
     assert model.roi_head.orientation.weight.grad is not None
