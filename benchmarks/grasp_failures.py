@@ -60,8 +60,7 @@ def main() -> None:
             continue
         ranked = [p.grasp for p in model.predict(sample.image[None], [query.k], top=10)[0]]
         hits = [matches_any(g, query.truths) for g in ranked]
-        target = int(sample.object_index[oracle_target(sample)])
-        name = next(o.name for o in sample.scene.objects if o.index == target)
+        name = sample.scene.object(int(sample.object_index[oracle_target(sample)])).name
         targets[name] += 1
         class_misses[name] += not (hits and hits[0])
         first_hit[hits.index(True) + 1 if any(hits) else 0] += 1
