@@ -1,5 +1,9 @@
-"""Run by the DDP test under `torchrun --nproc_per_node 2`: a tiny grasp training on the sample set."""
+"""Run by the DDP tests under `torchrun --nproc_per_node 2`: a tiny grasp training on the sample set.
 
+    ddp_train.py OUT [SETTINGS_JSON]
+"""
+
+import json
 import sys
 from pathlib import Path
 
@@ -13,4 +17,5 @@ from tiny import SAMPLE_SIM, tiny_config, tiny_settings  # noqa: E402
 if __name__ == "__main__":
     cfg = tiny_config()
     data = GraspDataset(SAMPLE_SIM, None, cfg.width, cfg.height)
-    Trainer(GraspTask(cfg, data, val_images=2), data, Path(sys.argv[1]), tiny_settings(), progress=False).fit()
+    settings = tiny_settings(**(json.loads(sys.argv[2]) if len(sys.argv) > 2 else {}))
+    Trainer(GraspTask(cfg, data, val_images=2), data, Path(sys.argv[1]), settings, progress=False).fit()

@@ -1,3 +1,4 @@
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -76,9 +77,35 @@ def test_learning_rate_warms_up_and_decays():
     assert learning_rate(s, 100, 100) == pytest.approx(0.1)
 
 
-def test_distributed_data_parallel_two_processes(tmp_path: Path):
+def _torchrun(out: Path, settings: dict | None = None) -> None:
     script = Path(__file__).with_name("ddp_train.py")
+    args = [str(script), str(out)] + ([json.dumps(settings)] if settings else [])
     result = subprocess.run([sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node", "2",
-                             str(script), str(tmp_path)], capture_output=True, text=True, timeout=300)
+                             *args], capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr[-2000:]
+
+
+def test_distributed_data_parallel_two_processes(tmp_path: Path):
+    _torchrun(tmp_path)
     assert read_info(tmp_path / "last")["global_step"] == 2
+
+
+def test_distributed_training_stops_at_the_time_budget_with_a_weight_average(tmp_path: Path):
+    """The ranks share one clock (max_across), so both stop after the same step and neither waits forever."""
+    _torchrun(tmp_path, {"max_minutes": 1e-9, "limit_batches": 4, "average_decay": 0.5})
+    info = read_info(tmp_path / "last")
+    assert info["global_step"] == 1 and info["step_in_epoch"] == 1
+    assert any(k.startswith("average.") for k in load_file(str(tmp_path / "last.safetensors")))
+
+
+def test_weight_average_is_validated_kept_as_best_and_resumed(data, tmp_path: Path):
+    train(data, tmp_path / "full", limit_batches=4, average_decay=0.5)
+    last = load_file(str(tmp_path / "full" / "last.safetensors"))
+    best = load_file(str(tmp_path / "full" / "best.safetensors"))
+    weights = [k[len("model."):] for k in last if k.startswith("model.")]
+    assert all(torch.equal(best[f"model.{k}"], last[f"average.module.{k}"]) for k in weights)
+    assert not all(torch.equal(best[f"model.{k}"], last[f"model.{k}"]) for k in weights)
+    train(data, tmp_path / "cut", limit_batches=4, average_decay=0.5, max_minutes=1e-9)
+    train(data, tmp_path / "cut", limit_batches=4, average_decay=0.5)
+    resumed = load_file(str(tmp_path / "cut" / "last.safetensors"))
+    assert all(torch.allclose(last[k].float(), resumed[k].float()) for k in last if k.startswith("average."))

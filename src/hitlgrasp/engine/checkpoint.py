@@ -35,11 +35,14 @@ def _optimizer_tensors(optimizer: torch.optim.Optimizer) -> tuple[dict[str, torc
 
 
 def save_checkpoint(stem: Path, model: nn.Module, info: dict, optimizer: torch.optim.Optimizer | None = None,
-                    generator: torch.Generator | None = None) -> Path:
-    """Write ``stem.safetensors`` and ``stem.json`` atomically (a crash never leaves half a file)."""
+                    generator: torch.Generator | None = None, averaged: nn.Module | None = None) -> Path:
+    """Write ``stem.safetensors`` and ``stem.json`` atomically (a crash never leaves half a file).
+    ``averaged`` (the weight average of a training run) is kept beside the weights, for a resume."""
     weights, meta = paths(stem)
     weights.parent.mkdir(parents=True, exist_ok=True)
     tensors = {f"model.{k}": v.detach().contiguous() for k, v in model.state_dict().items()}
+    if averaged is not None:
+        tensors.update({f"average.{k}": v.detach().contiguous() for k, v in averaged.state_dict().items()})
     info = dict(info)
     if optimizer is not None:
         optim_tensors, optim_meta = _optimizer_tensors(optimizer)
@@ -67,8 +70,8 @@ def read_info(stem: Path) -> dict:
 
 
 def load_checkpoint(stem: Path, model: nn.Module, optimizer: torch.optim.Optimizer | None = None,
-                    generator: torch.Generator | None = None) -> dict:
-    """Load weights (and optionally optimizer and RNG state) in place; returns the JSON info."""
+                    generator: torch.Generator | None = None, averaged: nn.Module | None = None) -> dict:
+    """Load weights (and optionally optimizer, RNG state and weight average) in place; returns the JSON info."""
     weights, _ = paths(stem)
     info = read_info(stem)
     if not weights.exists():
@@ -93,6 +96,9 @@ def load_checkpoint(stem: Path, model: nn.Module, optimizer: torch.optim.Optimiz
             pid, name = key.split(".", 1)
             restored.setdefault(int(pid), {})[name] = value
         optimizer.load_state_dict({"state": restored, "param_groups": meta["param_groups"]})
+    average = {k[len("average."):]: v for k, v in tensors.items() if k.startswith("average.")}
+    if averaged is not None and average:
+        averaged.load_state_dict(average)
     if generator is not None and "rng.generator" in tensors:
         generator.set_state(tensors["rng.generator"])
         torch.set_rng_state(tensors["rng.torch"])

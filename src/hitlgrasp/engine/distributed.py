@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 
+import torch
 import torch.distributed as dist
 
 
@@ -22,6 +23,16 @@ def is_main() -> bool:
 def setup() -> None:
     if world_size() > 1 and not dist.is_initialized():
         dist.init_process_group("gloo")
+
+
+def max_across(value: float) -> float:
+    """The largest ``value`` over all processes: one clock for every rank, so that they agree on the
+    learning rate and on when the time budget ends (a rank that stopped alone would hang the others)."""
+    if not dist.is_initialized():
+        return value
+    tensor = torch.tensor([value], dtype=torch.float64)
+    dist.all_reduce(tensor, op=dist.ReduceOp.MAX)
+    return float(tensor.item())
 
 
 def barrier() -> None:

@@ -15,6 +15,7 @@ from typing import Any, Protocol
 import torch
 from torch import Tensor, nn
 from torch.nn.parallel import DistributedDataParallel
+from torch.optim.swa_utils import AveragedModel, get_ema_multi_avg_fn
 from tqdm import tqdm
 
 from hitlgrasp.configuration import dataclass_from_json
@@ -34,6 +35,8 @@ class TrainSettings:
     max_minutes: float | None = None  # stop (and checkpoint) once this much training time is spent
     checkpoint_minutes: float = 5.0
     limit_batches: int | None = None  # per epoch, for smoke runs
+    # validate and keep as "best" an exponential moving average of the weights (None: the weights themselves)
+    average_decay: float | None = None
 
     @classmethod
     def from_json(cls, data: dict) -> TrainSettings:
@@ -99,22 +102,24 @@ class Trainer:
                 "train_seconds": state.seconds, "best_metric": state.best,
                 "metric": self.task.metric, "history": state.history}
 
-    def _resume(self, model: nn.Module, optimizer: torch.optim.Optimizer,
-                generator: torch.Generator | None) -> Progress:
+    def _resume(self, model: nn.Module, optimizer: torch.optim.Optimizer, generator: torch.Generator | None,
+                averaged: AveragedModel | None) -> Progress:
         last = self.out / "last"
         if not paths(last)[1].exists():
             return Progress()
-        info = load_checkpoint(last, model, optimizer, generator)
+        info = load_checkpoint(last, model, optimizer, generator, averaged)
         if distributed.is_main() and self.progress:
             print(f"resuming {self.task.name} from {last} at epoch {info['epoch'] + 1}, step {info['step_in_epoch']}")
         return Progress(info["epoch"], info["step_in_epoch"], info["global_step"], info["train_seconds"],
                         info["best_metric"], info["history"])
 
-    def _validate_and_save(self, model: nn.Module, optimizer: torch.optim.Optimizer,
-                           generator: torch.Generator, state: Progress, loss: float) -> None:
-        """Validate (after every epoch, and when the time budget stops training) and save last and best."""
-        model.eval()
-        metrics = self.task.validate(model)
+    def _validate_and_save(self, model: nn.Module, optimizer: torch.optim.Optimizer, generator: torch.Generator,
+                           averaged: AveragedModel | None, state: Progress, loss: float) -> None:
+        """Validate (after every epoch, and when the time budget stops training) and save last and best;
+        with weight averaging on, the average is what is validated and kept as best."""
+        kept = averaged.module if averaged is not None else model
+        kept.eval()
+        metrics = self.task.validate(kept)
         value = metrics.get(self.task.metric)
         state.history.append({"epoch": state.epoch, "step_in_epoch": state.step_in_epoch,
                               "train_seconds": round(state.seconds, 1), "loss": loss, **metrics})
@@ -124,9 +129,9 @@ class Trainer:
         improved = value is not None and (state.best is None or value > state.best)
         if improved:
             state.best = value
-        save_checkpoint(self.out / "last", model, self._info(state), optimizer, generator)
+        save_checkpoint(self.out / "last", model, self._info(state), optimizer, generator, averaged)
         if improved or not paths(self.out / "best")[0].exists():
-            save_checkpoint(self.out / "best", model, self._info(state))
+            save_checkpoint(self.out / "best", kept, self._info(state))
 
     def fit(self) -> dict:
         distributed.setup()
@@ -136,7 +141,9 @@ class Trainer:
         model = self.task.build_model()
         optimizer = torch.optim.AdamW(model.parameters(), lr=s.lr, weight_decay=s.weight_decay)
         generator = torch.Generator().manual_seed(s.seed * 7919 + rank)
-        state = self._resume(model, optimizer, generator if world == 1 else None)
+        averaged = (AveragedModel(model, multi_avg_fn=get_ema_multi_avg_fn(s.average_decay), use_buffers=True)
+                    if s.average_decay else None)
+        state = self._resume(model, optimizer, generator if world == 1 else None, averaged)
         wrapped = DistributedDataParallel(model) if world > 1 else model
         batches_per_epoch = len(epoch_order(len(self.train_set), s.seed, 0, world, rank, s.batch_size))
         if s.limit_batches:
@@ -158,7 +165,7 @@ class Trainer:
                        disable=not (self.progress and distributed.is_main()), leave=False)
             for indices in batches[state.step_in_epoch:]:
                 for group in optimizer.param_groups:
-                    group["lr"] = learning_rate(s, state.global_step, total, elapsed())
+                    group["lr"] = learning_rate(s, state.global_step, total, state.seconds)
                 losses = self.task.batch_loss(wrapped, [self.train_set[i] for i in indices], generator)
                 loss = sum(losses.values())
                 shown_loss = float(loss.detach())
@@ -166,23 +173,25 @@ class Trainer:
                 loss.backward()
                 torch.nn.utils.clip_grad_norm_(model.parameters(), s.grad_clip)
                 optimizer.step()
+                if averaged is not None:
+                    averaged.update_parameters(model)
                 state.global_step += 1
                 state.step_in_epoch += 1
                 bar.update()
                 bar.set_postfix(loss=f"{shown_loss:.3f}")
-                state.seconds = elapsed()
+                state.seconds = distributed.max_across(elapsed())
                 stopped = s.max_minutes is not None and state.seconds >= s.max_minutes * 60
                 if distributed.is_main() and (stopped or time.monotonic() - last_save >= s.checkpoint_minutes * 60):
-                    save_checkpoint(self.out / "last", model, self._info(state), optimizer, generator)
+                    save_checkpoint(self.out / "last", model, self._info(state), optimizer, generator, averaged)
                     last_save = time.monotonic()
                 if stopped:
                     break
             bar.close()
             if state.step_in_epoch >= len(batches):
                 state.epoch, state.step_in_epoch = state.epoch + 1, 0
-            state.seconds = elapsed()
+            state.seconds = distributed.max_across(elapsed())
             if distributed.is_main():
-                self._validate_and_save(model, optimizer, generator, state, shown_loss)
+                self._validate_and_save(model, optimizer, generator, averaged, state, shown_loss)
                 last_save = time.monotonic()
             distributed.barrier()
         distributed.barrier()

@@ -4,7 +4,8 @@ import torch
 from hitlgrasp.data.grasp_dataset import GraspDataset
 from hitlgrasp.models.grasp_detector import GraspDetector, GraspDetectorConfig
 from hitlgrasp.models.grasp_detector.object_context import ObjectContext, position_in_box
-from hitlgrasp.models.grasp_detector.training import choose_k
+from hitlgrasp.models.grasp_detector.training import GraspTask, choose_k, with_k
+from hitlgrasp.structures.scene import CLASSES
 from tiny import SAMPLE_SIM, tiny_config, tiny_kgpn_step
 
 
@@ -35,6 +36,34 @@ def test_kgpn_with_object_context_trains_and_predicts():
     assert model.eval().predict(sample.image[None], [sample.object_boxes[0]], top=3)[0]
 
 
+def test_object_class_loss_trains_a_classifier_on_k_embedding():
+    torch.manual_seed(0)
+    cfg = tiny_config(object_context=8, object_class_loss=0.5)
+    samples = [GraspDataset(SAMPLE_SIM, None, cfg.width, cfg.height)[i] for i in range(2)]
+    task = GraspTask(cfg, None)
+    model = task.build_model()
+    losses = task.batch_loss(model, samples, torch.Generator().manual_seed(0))
+    assert losses["loss_object_class"] > 0
+    sum(losses.values()).backward()
+    assert model.roi_head.object_context.classify.weight.grad.abs().sum() > 0
+
+
+def test_with_k_names_the_class_of_the_chosen_object():
+    sample = GraspDataset(SAMPLE_SIM, None, 96, 72)[0]
+    position = sample.positions_with_grasps()[0]
+    targets, k = with_k(sample, position)
+    assert torch.equal(k, sample.object_boxes[position])
+    assert CLASSES[int(targets["k_class"])] == sample.scene.object(int(sample.object_index[position])).name
+    assert with_k(sample, None) == (sample.targets, None)
+
+
+def test_without_the_class_loss_there_is_no_classifier():
+    """Weights trained before the option existed still load: no extra layer."""
+    model = GraspDetector(tiny_config(object_context=8))
+    assert model.roi_head.object_context.classify is None
+    assert not any("classify" in name for name in model.state_dict())
+
+
 def test_end2end_ignores_object_context():
     assert GraspDetector(tiny_config(use_k=False, object_context=8)).roi_head.object_context is None
 
@@ -45,10 +74,10 @@ def test_train_k_any_also_draws_objects_that_are_not_free():
     sample.collision_free[:] = False
     sample.collision_free[with_grasps[0]] = True
     gen = torch.Generator().manual_seed(0)
-    free_draws = {tuple(choose_k(sample, gen, "free").tolist()) for _ in range(20)}
-    any_draws = {tuple(choose_k(sample, gen, "any").tolist()) for _ in range(40)}
-    assert free_draws == {tuple(sample.object_boxes[with_grasps[0]].tolist())}
-    assert len(any_draws) == len(with_grasps) > 1
+    free_draws = {choose_k(sample, gen, "free") for _ in range(20)}
+    any_draws = {choose_k(sample, gen, "any") for _ in range(40)}
+    assert free_draws == {with_grasps[0]}
+    assert any_draws == set(with_grasps) and len(any_draws) > 1
 
 
 def test_train_k_rejects_unknown_policy():

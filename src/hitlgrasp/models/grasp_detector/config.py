@@ -34,6 +34,7 @@ class GraspDetectorConfig:
     rpn_post_nms_test: int = 100
     rpn_nms: float = 0.7
     object_context: int = 0  # K-GPN only: width of the pooled embedding of the whole box k (0: none)
+    object_class_loss: float = 0.0  # weight of an auxiliary loss that names k's class from that embedding
     train_k: str = "free"  # the k drawn in training: a collision-free object with grasps, or "any" with grasps
     roi_positives: int = 128
     roi_negatives: int = 128
@@ -41,6 +42,7 @@ class GraspDetectorConfig:
     roi_size: int = 7
     head_dim: int = 256
     detections_per_image: int = 20
+    flip_test: bool = False  # average each region over the image and its mirror image (twice the head's work)
     output_nms: float = 0.3
     tiou_threshold: float = 0.5
     iou_threshold: float = 0.5

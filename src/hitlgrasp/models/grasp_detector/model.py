@@ -12,7 +12,7 @@ from torchvision.ops import nms
 from hitlgrasp.models.grasp_detector.backbone import build_backbone
 from hitlgrasp.models.grasp_detector.config import GraspDetectorConfig
 from hitlgrasp.models.grasp_detector.kgpn import KnowledgeFusion, build_kgpn
-from hitlgrasp.models.grasp_detector.roi_head import GraspRoIHead
+from hitlgrasp.models.grasp_detector.roi_head import GraspRoIHead, mirror_k
 from hitlgrasp.structures.grasp import Grasp, angle_from_class
 
 IMAGE_MEAN = (0.485, 0.456, 0.406)
@@ -89,14 +89,20 @@ class GraspDetector(nn.Module):
                 top: int | None = None) -> list[list[GraspPrediction]]:
         """Ranked grasps per image, best first (score = mean of grasp and surface confidence)."""
         k_list = self._k(k_boxes, len(images))
-        image_list, fused = self._features(images, k_list)
+        width, mirrored = images.shape[3], None
+        if self.config.flip_test:  # one backbone pass over both views; proposals come from the image itself
+            _, both = self._features(torch.cat([images, images.flip(3)]), k_list + mirror_k(k_list, width))
+            fused, mirrored = both[: len(images)], both[len(images):]
+            image_list = ImageList(images, [(images.shape[2], width)] * len(images))
+        else:
+            image_list, fused = self._features(images, k_list)
         was_training = self.rpn.training
         self.rpn.eval()
         proposals, _ = self.rpn(image_list, {"0": fused})
         self.rpn.train(was_training)
         results = []
         top = top or self.config.detections_per_image
-        for out in self.roi_head.predict(fused, proposals, k_list):
+        for out in self.roi_head.predict(fused, proposals, k_list, mirrored, width):
             keep = nms(out["boxes"], out["score"], self.config.output_nms)[:top]
             ranked = []
             for i in keep.tolist():

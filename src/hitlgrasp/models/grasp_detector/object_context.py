@@ -9,6 +9,7 @@ embedding, and gives every region of interest that embedding with its position i
 from __future__ import annotations
 
 import torch
+import torch.nn.functional as F
 from torch import Tensor, nn
 from torchvision.ops import roi_align
 
@@ -26,16 +27,19 @@ def position_in_box(boxes: Tensor, k: Tensor) -> Tensor:
 class ObjectContext(nn.Module):
     """Per region: [its own C5 vector | k's embedding | its position in k], mixed back to C5's width."""
 
-    def __init__(self, in_channels: int, roi_size: int, region_dim: int, dim: int, stride: int):
+    def __init__(self, in_channels: int, roi_size: int, region_dim: int, dim: int, stride: int,
+                 classes: int = 0):
         super().__init__()
         self.roi_size, self.scale = roi_size, 1.0 / stride
         self.encode = nn.Sequential(nn.Flatten(), nn.Linear(in_channels * roi_size * roi_size, dim),
                                     nn.ReLU(inplace=True))
         self.mix = nn.Sequential(nn.Linear(region_dim + dim + GEOMETRY, region_dim), nn.ReLU(inplace=True))
         self.dim = dim
+        # training only: name k's class from its embedding, so that the embedding learns what the object is
+        self.classify = nn.Linear(dim, classes) if classes else None
 
-    def forward(self, fmap: Tensor, regions: Tensor, boxes: list[Tensor], k_boxes: list[Tensor | None]) -> Tensor:
-        """``regions``: C5 vectors of all images' ``boxes`` in order; an image without k gets zeros."""
+    def embed(self, fmap: Tensor, k_boxes: list[Tensor | None]) -> Tensor:
+        """(B, dim) embedding of each image's k; an image without k gets zeros."""
         given = [i for i, k in enumerate(k_boxes) if k is not None]
         embedding = fmap.new_zeros(len(k_boxes), self.dim)
         if given:
@@ -43,6 +47,19 @@ class ObjectContext(nn.Module):
             pooled = roi_align(fmap[given], ks, self.roi_size, spatial_scale=self.scale, sampling_ratio=1,
                                aligned=True)
             embedding = embedding.index_copy(0, torch.tensor(given, device=fmap.device), self.encode(pooled))
+        return embedding
+
+    def class_loss(self, fmap: Tensor, k_boxes: list[Tensor | None], k_classes: list[Tensor | None]) -> Tensor:
+        """Cross entropy of k's class over the images that have both k and its class."""
+        known = [i for i, (k, c) in enumerate(zip(k_boxes, k_classes)) if k is not None and c is not None]
+        if self.classify is None or not known:
+            return fmap.sum() * 0.0
+        logits = self.classify(self.embed(fmap[known], [k_boxes[i] for i in known]))
+        return F.cross_entropy(logits, torch.stack([k_classes[i] for i in known]).to(fmap.device))
+
+    def forward(self, fmap: Tensor, regions: Tensor, boxes: list[Tensor], k_boxes: list[Tensor | None]) -> Tensor:
+        """``regions``: C5 vectors of all images' ``boxes`` in order."""
+        embedding = self.embed(fmap, k_boxes)
         per_region, geometry = [], []
         for i, (b, k) in enumerate(zip(boxes, k_boxes)):
             per_region.append(embedding[i].expand(len(b), -1))

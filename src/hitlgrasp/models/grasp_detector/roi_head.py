@@ -11,7 +11,20 @@ from torchvision.ops import box_iou, roi_align
 from hitlgrasp.models.grasp_detector.config import GraspDetectorConfig
 from hitlgrasp.models.grasp_detector.kgpn import tiou
 from hitlgrasp.models.grasp_detector.object_context import ObjectContext
-from hitlgrasp.structures.grasp import NUM_ANGLE_CLASSES
+from hitlgrasp.structures.grasp import NUM_ANGLE_CLASSES, angle_class, angle_from_class
+from hitlgrasp.structures.scene import CLASSES
+
+# the orientation class each class becomes in the mirror image (angles change sign; 0 stays "not a grasp")
+MIRRORED_CLASS = torch.tensor([0] + [angle_class(-angle_from_class(c)) for c in range(1, NUM_ANGLE_CLASSES)])
+
+
+def mirror_boxes(boxes: Tensor, width: int) -> Tensor:
+    """(N, 4) boxes as they lie in the horizontally mirrored image."""
+    return torch.stack([width - boxes[:, 2], boxes[:, 1], width - boxes[:, 0], boxes[:, 3]], dim=1)
+
+
+def mirror_k(k_boxes: list[Tensor | None], width: int) -> list[Tensor | None]:
+    return [None if k is None else mirror_boxes(k[None], width)[0] for k in k_boxes]
 
 
 def square_context(boxes: Tensor, context: float) -> Tensor:
@@ -33,8 +46,11 @@ class GraspRoIHead(nn.Module):
         self.orientation = nn.Linear(c5.out_dim, NUM_ANGLE_CLASSES)
         self.box = nn.Linear(c5.out_dim, 4)
         self.surface = nn.Linear(c5.out_dim, 1) if config.surface_head else None
-        self.object_context = (ObjectContext(in_channels, config.roi_size, c5.out_dim, config.object_context, stride)
+        classes = len(CLASSES) if config.object_class_loss else 0
+        self.object_context = (ObjectContext(in_channels, config.roi_size, c5.out_dim, config.object_context, stride,
+                                             classes)
                                if config.use_k and config.object_context else None)
+        self.object_class_loss = config.object_class_loss
 
     def features(self, fmap: Tensor, proposals: list[Tensor], k_boxes: list[Tensor | None]) -> Tensor:
         """Pool a square around each proposal: its box is unrotated, the grasp may stand at any angle."""
@@ -95,7 +111,8 @@ class GraspRoIHead(nn.Module):
         scores = None
         if self.hard_negatives:
             with torch.no_grad():
-                ranking = self._confidences(self.features(fmap.detach(), candidates, ks))["score"]
+                probs, surface, _ = self._outputs(fmap.detach(), candidates, ks)
+                ranking = self._confidences(probs, surface)["score"]
             scores = list(ranking.split([len(c) for c in candidates]))
         rois, classes, box_targets, surfaces = self.sample(candidates, targets, generator, scores)
         feats = self.features(fmap, rois, ks)
@@ -107,6 +124,9 @@ class GraspRoIHead(nn.Module):
         deltas = self.box(feats)[positive]
         losses["loss_grasp_box"] = F.smooth_l1_loss(deltas, torch.cat(box_targets), beta=1 / 9,
                                                     reduction="sum") / n_pos
+        if self.object_context is not None and self.object_class_loss:
+            k_classes = [t.get("k_class") for t in targets]
+            losses["loss_object_class"] = self.object_class_loss * self.object_context.class_loss(fmap, ks, k_classes)
         if self.surface is not None:
             surface_logits = self.surface(feats)[positive].squeeze(1)
             target = torch.cat(surfaces)
@@ -114,22 +134,38 @@ class GraspRoIHead(nn.Module):
                                       / n_pos)
         return losses
 
-    def predict(self, fmap: Tensor, proposals: list[Tensor], k_boxes: list[Tensor | None]) -> list[dict[str, Tensor]]:
-        """Per image: boxes, angle classes, grasp confidence, surface confidence and the ranking score."""
-        feats = self.features(fmap, proposals, k_boxes)
-        conf = self._confidences(feats)
-        conf["boxes"] = self.box_coder.decode_single(self.box(feats), torch.cat(proposals))
+    def predict(self, fmap: Tensor, proposals: list[Tensor], k_boxes: list[Tensor | None],
+                mirrored: Tensor | None = None, width: int = 0) -> list[dict[str, Tensor]]:
+        """Per image: boxes, angle classes, grasp confidence, surface confidence and the ranking score.
+        ``mirrored``, the feature map of the mirror images (``width`` pixels wide), averages each region's
+        outputs over both views (test-time flip: training flips images too, so both views are familiar)."""
+        probs, surface, boxes = self._outputs(fmap, proposals, k_boxes)
+        if mirrored is not None:
+            m_probs, m_surface, m_boxes = self._outputs(mirrored, [mirror_boxes(p, width) for p in proposals],
+                                                        mirror_k(k_boxes, width))
+            probs = (probs + m_probs[:, MIRRORED_CLASS.to(probs.device)]) / 2
+            surface = None if surface is None else (surface + m_surface) / 2
+            boxes = (boxes + mirror_boxes(m_boxes, width)) / 2
+        conf = self._confidences(probs, surface)
+        conf["boxes"] = boxes
         sizes = [len(p) for p in proposals]
         per_image = {name: values.split(sizes) for name, values in conf.items()}
         return [{name: parts[i] for name, parts in per_image.items()} for i in range(len(proposals))]
 
-    def _confidences(self, feats: Tensor) -> dict[str, Tensor]:
-        """Angle class, grasp and surface confidence, and the ranking score: their mean, as the paper ranks."""
+    def _outputs(self, fmap: Tensor, proposals: list[Tensor],
+                 k_boxes: list[Tensor | None]) -> tuple[Tensor, Tensor | None, Tensor]:
+        """Orientation probabilities (19 per region), surface probability (None without the head), boxes."""
+        feats = self.features(fmap, proposals, k_boxes)
         probs = F.softmax(self.orientation(feats), dim=1)
+        surface = torch.sigmoid(self.surface(feats).squeeze(1)) if self.surface is not None else None
+        return probs, surface, self.box_coder.decode_single(self.box(feats), torch.cat(proposals))
+
+    @staticmethod
+    def _confidences(probs: Tensor, surface: Tensor | None) -> dict[str, Tensor]:
+        """Angle class, grasp and surface confidence, and the ranking score: their mean, as the paper ranks."""
         angle_prob, angle_cls = probs[:, 1:].max(dim=1)
         grasp_conf = 1.0 - probs[:, 0]
-        surface = (torch.sigmoid(self.surface(feats).squeeze(1)) if self.surface is not None
-                   else torch.ones_like(grasp_conf))
-        score = (grasp_conf + surface) / 2 if self.surface is not None else grasp_conf
+        score = (grasp_conf + surface) / 2 if surface is not None else grasp_conf
+        surface = surface if surface is not None else torch.ones_like(grasp_conf)
         return {"classes": angle_cls + 1, "angle_prob": angle_prob, "grasp_conf": grasp_conf,
                 "surface_conf": surface, "score": score}

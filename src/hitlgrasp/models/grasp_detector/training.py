@@ -9,17 +9,28 @@ from hitlgrasp.data.grasp_dataset import GraspDataset, GraspSample
 from hitlgrasp.evaluation.grasp_eval import evaluate_grasps
 from hitlgrasp.models.grasp_detector.config import GraspDetectorConfig
 from hitlgrasp.models.grasp_detector.model import GraspDetector
+from hitlgrasp.structures.scene import CLASSES
 
 
-def choose_k(sample: GraspSample, generator: torch.Generator, among: str = "free") -> Tensor | None:
-    """The grounded box during training: a random object with grasps, collision-free ones only when
-    ``among`` is "free" (any object if none is); "any" also trains on objects something rests on."""
+def choose_k(sample: GraspSample, generator: torch.Generator, among: str = "free") -> int | None:
+    """The grounded object during training, as a position in ``sample.object_*``: a random object with
+    grasps, collision-free ones only when ``among`` is "free" (any object if none is); "any" also trains
+    on objects something rests on."""
     candidates = sample.positions_with_grasps()
     free = [p for p in candidates if sample.collision_free[p]]
     pool = (free if among == "free" else []) or candidates
     if not pool:
         return None
-    return sample.object_boxes[pool[int(torch.randint(len(pool), (1,), generator=generator))]]
+    return pool[int(torch.randint(len(pool), (1,), generator=generator))]
+
+
+def with_k(sample: GraspSample, position: int | None) -> tuple[dict[str, Tensor], Tensor | None]:
+    """(targets, k box) for one training image; the targets also name k's class, for the object context's
+    auxiliary classifier."""
+    if position is None:
+        return sample.targets, None
+    name = sample.scene.object(int(sample.object_index[position])).name
+    return {**sample.targets, "k_class": torch.tensor(CLASSES.index(name))}, sample.object_boxes[position]
 
 
 class GraspTask:
@@ -37,9 +48,10 @@ class GraspTask:
 
     def batch_loss(self, model: nn.Module, batch: list[GraspSample], generator: torch.Generator) -> dict[str, Tensor]:
         images = torch.stack([s.image for s in batch])
-        targets = [s.targets for s in batch]
-        ks = [choose_k(s, generator, self.config.train_k) for s in batch] if self.config.use_k else None
-        return model(images, targets, ks, generator)
+        if not self.config.use_k:
+            return model(images, [s.targets for s in batch], None, generator)
+        targets, ks = zip(*(with_k(s, choose_k(s, generator, self.config.train_k)) for s in batch))
+        return model(images, list(targets), list(ks), generator)
 
     def validate(self, model: nn.Module) -> dict[str, float]:
         """K-GPN: oracle R@1. End2End: R@1 on any collision-free object, since which object the test
