@@ -36,6 +36,15 @@ def test_train_then_eval(tmp_path: Path):
                "--mode", "end2end", "--limit", "2").exit_code == 0
 
 
+def test_train_with_two_processes(tmp_path: Path):
+    config = write_config(tmp_path / "tiny.json")
+    result = run("train", "grasp", "--data", SAMPLE_SIM, "--config", config, "--out", tmp_path / "run", "--quiet",
+                 "--processes", 2)
+    assert result.exit_code == 0, result.output
+    info = json.loads((tmp_path / "run" / "last.json").read_text())
+    assert info["processes"] == 2 and info["global_step"] == 2
+
+
 def test_oracle_on_end2end_model_is_refused(tmp_path: Path):
     config = write_config(tmp_path / "e2e.json", use_k=False, surface_head=False)
     assert run("train", "grasp", "--data", SAMPLE_SIM, "--config", config, "--out", tmp_path / "e2e",

@@ -18,6 +18,15 @@ def fail(lines: list[str] | str, code: int = 1) -> NoReturn:
     sys.exit(code)
 
 
+def relaunch_under_torchrun(processes: int, args: list[str]) -> int:
+    """Run ``hitlgrasp ARGS`` as ``processes`` data-parallel processes on this machine; their exit status.
+    torchrun gives each one thread, which on a CPU trains faster than one process with all threads."""
+    import subprocess
+
+    return subprocess.call([sys.executable, "-m", "torch.distributed.run", "--standalone",
+                            f"--nproc_per_node={processes}", "-m", "hitlgrasp.cli", *args])
+
+
 @click.group()
 @click.version_option(package_name="hitlgrasp")
 def main() -> None:
@@ -135,9 +144,13 @@ def evaluate() -> None:
               help="JSON with 'model' (GraspDetectorConfig) and 'train' (TrainSettings) sections.")
 @click.option("--out", required=True, type=click.Path(file_okay=False, path_type=Path))
 @click.option("--quiet", is_flag=True, help="No progress bar.")
-def train_grasp_command(data_root: Path, config_file: Path | None, out: Path, quiet: bool) -> None:
+@click.option("--processes", type=click.IntRange(1), default=1, show_default=True,
+              help="Data-parallel processes of one thread each (runs itself under torchrun, gloo); "
+                   "each takes the configured batch size.")
+def train_grasp_command(data_root: Path, config_file: Path | None, out: Path, quiet: bool, processes: int) -> None:
     """Train the K-GPN grasp detector (or End2End with "use_k": false)."""
     from hitlgrasp.data.grasp_dataset import GraspDataset
+    from hitlgrasp.engine import distributed
     from hitlgrasp.engine.trainer import Trainer, TrainSettings
     from hitlgrasp.models.grasp_detector import GraspDetectorConfig
     from hitlgrasp.models.grasp_detector.io import read_run_config
@@ -155,6 +168,10 @@ def train_grasp_command(data_root: Path, config_file: Path | None, out: Path, qu
         fail([str(p) for p in err.problems])
     if len(train_set) == 0:
         fail(f"{data_root}: the train split is empty")
+    if processes > 1 and distributed.world_size() == 1:
+        sys.exit(relaunch_under_torchrun(processes, ["train", "grasp", "--data", str(data_root), "--out", str(out)]
+                                         + (["--config", str(config_file)] if config_file else [])
+                                         + (["--quiet"] if quiet else [])))
     info = Trainer(GraspTask(config, val_set), train_set, out, settings, progress=not quiet).fit()
     click.echo(f"trained {info['global_step']} steps in {info['train_seconds'] / 60:.1f} min; "
                f"best {info['metric']} {info['best_metric']}; checkpoints in {out}")

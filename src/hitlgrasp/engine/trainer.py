@@ -98,8 +98,8 @@ class Trainer:
 
     def _info(self, state: Progress) -> dict:
         return {"task": self.task.name, "model_config": self.task.model_config(), "train": asdict(self.settings),
-                "epoch": state.epoch, "step_in_epoch": state.step_in_epoch, "global_step": state.global_step,
-                "train_seconds": state.seconds, "best_metric": state.best,
+                "processes": distributed.world_size(), "epoch": state.epoch, "step_in_epoch": state.step_in_epoch,
+                "global_step": state.global_step, "train_seconds": state.seconds, "best_metric": state.best,
                 "metric": self.task.metric, "history": state.history}
 
     def _resume(self, model: nn.Module, optimizer: torch.optim.Optimizer, generator: torch.Generator | None,
