@@ -173,8 +173,9 @@ def train_grasp_command(data_root: Path, config_file: Path | None, out: Path, qu
                                          + (["--config", str(config_file)] if config_file else [])
                                          + (["--quiet"] if quiet else [])))
     info = Trainer(GraspTask(config, val_set), train_set, out, settings, progress=not quiet).fit()
-    click.echo(f"trained {info['global_step']} steps in {info['train_seconds'] / 60:.1f} min; "
-               f"best {info['metric']} {info['best_metric']}; checkpoints in {out}")
+    if distributed.is_main():
+        click.echo(f"trained {info['global_step']} steps in {info['train_seconds'] / 60:.1f} min; "
+                   f"best {info['metric']} {info['best_metric']}; checkpoints in {out}")
 
 
 @evaluate.command("grasp")

@@ -52,8 +52,10 @@ class ObjectContext(nn.Module):
     def class_loss(self, fmap: Tensor, k_boxes: list[Tensor | None], k_classes: list[Tensor | None]) -> Tensor:
         """Cross entropy of k's class over the images that have both k and its class."""
         known = [i for i, (k, c) in enumerate(zip(k_boxes, k_classes)) if k is not None and c is not None]
-        if self.classify is None or not known:
+        if self.classify is None:
             return fmap.sum() * 0.0
+        if not known:  # still touch the classifier: DistributedDataParallel wants every parameter used
+            return self.classify(fmap.new_zeros(1, self.dim)).sum() * 0.0
         logits = self.classify(self.embed(fmap[known], [k_boxes[i] for i in known]))
         return F.cross_entropy(logits, torch.stack([k_classes[i] for i in known]).to(fmap.device))
 

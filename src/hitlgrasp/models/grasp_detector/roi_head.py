@@ -24,6 +24,7 @@ def mirror_boxes(boxes: Tensor, width: int) -> Tensor:
 
 
 def mirror_k(k_boxes: list[Tensor | None], width: int) -> list[Tensor | None]:
+    """Each image's grounded box in the mirror image (None stays None)."""
     return [None if k is None else mirror_boxes(k[None], width)[0] for k in k_boxes]
 
 
