@@ -30,7 +30,11 @@ def test_train_then_eval(tmp_path: Path):
     assert result.exit_code == 0, result.output
     metrics = json.loads(out.read_text())
     assert {f"R@{k}" for k in (1, 3, 5, 10)} | {f"P@{k}" for k in (1, 3, 5, 10)} <= set(metrics)
-    assert "R@1" in result.output
+    assert "R@1" in result.output and not metrics["flip_test"]
+    result = run("eval", "grasp", "--data", SAMPLE_SIM, "--split", "all", "--checkpoint", tmp_path / "run",
+                 "--mode", "oracle", "--flip-test", "--json", out)
+    assert result.exit_code == 0 and "test-time flip" in result.output, result.output
+    assert json.loads(out.read_text())["flip_test"]
     # an End2End question to a K-GPN model still works; the reverse is refused
     assert run("eval", "grasp", "--data", SAMPLE_SIM, "--split", "all", "--checkpoint", tmp_path / "run",
                "--mode", "end2end", "--limit", "2").exit_code == 0

@@ -188,8 +188,11 @@ def train_grasp_command(data_root: Path, config_file: Path | None, out: Path, qu
 @click.option("--limit", type=click.IntRange(1), help="Score only the first N images of the split.")
 @click.option("--any-free", is_flag=True,
               help="end2end only: also count a grasp on any collision-free object, not just the target.")
+@click.option("--flip-test/--no-flip-test", default=None,
+              help="Average each region over the image and its mirror image, or not; default: as the checkpoint's "
+                   "config says.")
 def eval_grasp_command(data_root: Path, split: str, checkpoint: Path | None, mode: str, json_out: Path | None,
-                       limit: int | None, any_free: bool) -> None:
+                       limit: int | None, any_free: bool, flip_test: bool | None) -> None:
     """R@1..10 and P@1..10 (percent) of the grasp detector, scored on each image's target object."""
     import json
 
@@ -210,6 +213,8 @@ def eval_grasp_command(data_root: Path, split: str, checkpoint: Path | None, mod
         fail([str(p) for p in err.problems])
     if mode == "oracle" and not model.config.use_k:
         fail(f"{checkpoint} is an End2End model (no k); use --mode end2end or a K-GPN checkpoint")
+    if flip_test is not None:
+        model.config.flip_test = flip_test
     count = min(limit or len(dataset), len(dataset))
     try:
         metrics = evaluate_grasps(model, (dataset[i] for i in range(count)), mode, progress=True, total=count,
@@ -218,13 +223,15 @@ def eval_grasp_command(data_root: Path, split: str, checkpoint: Path | None, mod
         fail(str(err))
     keys = [f"R@{k}" for k in KS] + [f"P@{k}" for k in KS]
     scored = "any collision-free object" if any_free else "the target object"
-    click.echo(f"{mode} on {data_root} {split}, scored on {scored}: {int(metrics['images'])} images "
+    flipped = ", test-time flip" if model.config.flip_test else ""
+    click.echo(f"{mode} on {data_root} {split}, scored on {scored}{flipped}: {int(metrics['images'])} images "
                f"({int(metrics['skipped'])} without a collision-free object with grasps)")
     click.echo("  ".join(f"{k} {metrics[k]:.1f}" for k in keys))
     if json_out:
         json_out.write_text(json.dumps({k: round(metrics[k], 2) for k in keys} |
                                        {"images": int(metrics["images"]), "mode": mode, "split": split,
-                                        "any_free": any_free, "checkpoint": str(checkpoint)}, indent=1))
+                                        "any_free": any_free, "flip_test": model.config.flip_test,
+                                        "checkpoint": str(checkpoint)}, indent=1))
 
 
 @main.command("demo")

@@ -3,7 +3,7 @@ import torch
 
 from hitlgrasp.data.grasp_dataset import GraspDataset
 from hitlgrasp.models.grasp_detector import GraspDetector
-from hitlgrasp.models.grasp_detector.roi_head import MIRRORED_CLASS, mirror_boxes
+from hitlgrasp.models.grasp_detector.roi_head import MIRRORED_CLASS, mirror_boxes, mirror_k
 from hitlgrasp.structures.grasp import NUM_ANGLE_CLASSES, angle_difference, angle_from_class
 from tiny import SAMPLE_SIM, tiny_config
 
@@ -32,7 +32,7 @@ def setup():
 
 def _head_outputs(model, image, proposals, k, width):
     with torch.no_grad():
-        _, both = model._features(torch.cat([image, image.flip(3)]), [k, mirror_boxes(k[None], width)[0]])
+        _, both = model._features(torch.cat([image, image.flip(3)]), [k] + mirror_k([k], width))
         return model.roi_head.predict(both[:1], [proposals], [k], both[1:], width)[0]
 
 
