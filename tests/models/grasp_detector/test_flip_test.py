@@ -24,7 +24,7 @@ def test_mirror_boxes_swaps_sides_and_round_trips():
 @pytest.fixture(scope="module")
 def setup():
     torch.manual_seed(0)
-    cfg = tiny_config()
+    cfg = tiny_config(object_context=8)  # so that the second stage itself reads k
     sample = GraspDataset(SAMPLE_SIM, None, cfg.width, cfg.height)[0]
     model = GraspDetector(cfg).eval()
     return model, sample
