@@ -35,6 +35,8 @@ class GraspDetectorConfig:
     rpn_nms: float = 0.7
     object_context: int = 0  # K-GPN only: width of the pooled embedding of the whole box k (0: none)
     object_class_loss: float = 0.0  # weight of an auxiliary loss that names k's class from that embedding
+    colour_jitter: float = 0.0  # training only: random brightness, contrast and saturation, up to this fraction
+    validation_images: int | None = 100  # val images scored after each epoch to keep "best" (None: all)
     train_k: str = "free"  # the k drawn in training: a collision-free object with grasps, or "any" with grasps
     roi_positives: int = 128
     roi_negatives: int = 128

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import torch
 from torch import Tensor, nn
+from torchvision.transforms.v2 import ColorJitter
 
 from hitlgrasp.data.grasp_dataset import GraspDataset, GraspSample
 from hitlgrasp.evaluation.grasp_eval import evaluate_grasps
@@ -36,9 +37,13 @@ def with_k(sample: GraspSample, position: int | None) -> tuple[dict[str, Tensor]
 class GraspTask:
     name = "grasp"
 
-    def __init__(self, config: GraspDetectorConfig, val_set: GraspDataset | None, val_images: int = 100):
-        self.config, self.val_set, self.val_images = config, val_set, val_images
+    def __init__(self, config: GraspDetectorConfig, val_set: GraspDataset | None, val_images: int | None = None):
+        """``val_images`` overrides the config's ``validation_images``."""
+        self.config, self.val_set = config, val_set
+        self.val_images = val_images if val_images is not None else config.validation_images
         self.metric = "R@1"
+        j = config.colour_jitter
+        self.jitter = ColorJitter(brightness=j, contrast=j, saturation=j) if j else None
 
     def build_model(self) -> nn.Module:
         return GraspDetector(self.config)
@@ -47,7 +52,7 @@ class GraspTask:
         return self.config.to_json()
 
     def batch_loss(self, model: nn.Module, batch: list[GraspSample], generator: torch.Generator) -> dict[str, Tensor]:
-        images = torch.stack([s.image for s in batch])
+        images = torch.stack([self.jitter(s.image) if self.jitter else s.image for s in batch])
         if not self.config.use_k:
             return model(images, [s.targets for s in batch], None, generator)
         targets, ks = zip(*(with_k(s, choose_k(s, generator, self.config.train_k)) for s in batch))
@@ -59,7 +64,7 @@ class GraspTask:
         if self.val_set is None or len(self.val_set) == 0:
             return {}
         mode = "oracle" if self.config.use_k else "end2end"
-        count = min(self.val_images, len(self.val_set))
+        count = len(self.val_set) if self.val_images is None else min(self.val_images, len(self.val_set))
         metrics = evaluate_grasps(model, (self.val_set[i] for i in range(count)), mode,
                                   any_free=not self.config.use_k)
         return {k: metrics[k] for k in ("R@1", "R@5", "P@1")}

@@ -1,0 +1,32 @@
+import torch
+
+from hitlgrasp.data.grasp_dataset import GraspDataset
+from hitlgrasp.models.grasp_detector import training
+from hitlgrasp.models.grasp_detector.training import GraspTask
+from tiny import SAMPLE_SIM, tiny_config
+
+
+def test_colour_jitter_changes_training_images_and_keeps_them_in_range():
+    assert GraspTask(tiny_config(), None).jitter is None
+    task = GraspTask(tiny_config(colour_jitter=0.4), None)
+    image = GraspDataset(SAMPLE_SIM, None, 96, 72)[0].image
+    torch.manual_seed(0)
+    changed = task.jitter(image)
+    assert changed.shape == image.shape and not torch.equal(changed, image)
+    assert changed.min() >= 0 and changed.max() <= 1
+
+
+def test_validation_scores_as_many_images_as_configured(monkeypatch):
+    seen = []
+
+    def count(model, samples, mode, any_free=False):
+        seen.append(len(list(samples)))
+        return {"R@1": 0.0, "R@5": 0.0, "P@1": 0.0}
+
+    monkeypatch.setattr(training, "evaluate_grasps", count)
+    data = GraspDataset(SAMPLE_SIM, None, 96, 72)
+    for config, override in ((tiny_config(validation_images=3), None), (tiny_config(validation_images=None), None),
+                             (tiny_config(), 2)):
+        task = GraspTask(config, data, override)
+        task.validate(task.build_model())
+    assert seen == [3, len(data), 2]
