@@ -60,7 +60,7 @@ def main() -> None:
             continue
         ranked = [p.grasp for p in model.predict(sample.image[None], [query.k], top=10)[0]]
         hits = [matches_any(g, query.truths) for g in ranked]
-        name = sample.scene.object(int(sample.object_index[oracle_target(sample)])).name
+        name = sample.class_name(oracle_target(sample))
         targets[name] += 1
         class_misses[name] += not (hits and hits[0])
         first_hit[hits.index(True) + 1 if any(hits) else 0] += 1

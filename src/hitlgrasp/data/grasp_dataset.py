@@ -27,6 +27,10 @@ class GraspSample:
     grasps: list[Grasp]  # ground truth, in the same order as targets
     scene: Scene
 
+    def class_name(self, position: int) -> str:
+        """Class of the object at ``position`` (into object_*)."""
+        return self.scene.object(int(self.object_index[position])).name
+
     def positions_with_grasps(self) -> list[int]:
         """Positions (into object_*) of the objects that have at least one ground-truth grasp."""
         with_grasps = set(self.targets["object"].tolist())

@@ -30,8 +30,8 @@ def with_k(sample: GraspSample, position: int | None) -> tuple[dict[str, Tensor]
     auxiliary classifier."""
     if position is None:
         return sample.targets, None
-    name = sample.scene.object(int(sample.object_index[position])).name
-    return {**sample.targets, "k_class": torch.tensor(CLASSES.index(name))}, sample.object_boxes[position]
+    k_class = torch.tensor(CLASSES.index(sample.class_name(position)))
+    return {**sample.targets, "k_class": k_class}, sample.object_boxes[position]
 
 
 class GraspTask:
