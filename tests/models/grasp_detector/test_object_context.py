@@ -36,6 +36,19 @@ def test_kgpn_with_object_context_trains_and_predicts():
     assert model.eval().predict(sample.image[None], [sample.object_boxes[0]], top=3)[0]
 
 
+def test_deeper_mixing_trains_every_layer():
+    model, sample = tiny_kgpn_step(object_context=8, context_layers=2)
+    linears = [m for m in model.roi_head.object_context.mix if isinstance(m, torch.nn.Linear)]
+    assert len(linears) == 2
+    assert all(layer.weight.grad.abs().sum() > 0 for layer in linears)
+    assert model.eval().predict(sample.image[None], [sample.object_boxes[0]], top=3)[0]
+
+
+def test_context_layers_below_one_is_refused():
+    with pytest.raises(ValueError, match="context_layers"):
+        GraspDetectorConfig(context_layers=0)
+
+
 def test_object_class_loss_trains_a_classifier_on_k_embedding():
     torch.manual_seed(0)
     cfg = tiny_config(object_context=8, object_class_loss=0.5)

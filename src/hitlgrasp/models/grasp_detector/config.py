@@ -34,6 +34,7 @@ class GraspDetectorConfig:
     rpn_post_nms_test: int = 100
     rpn_nms: float = 0.7
     object_context: int = 0  # K-GPN only: width of the pooled embedding of the whole box k (0: none)
+    context_layers: int = 1  # fully connected layers that mix a region with k's embedding and its place in k
     object_class_loss: float = 0.0  # weight of an auxiliary loss that names k's class from that embedding
     colour_jitter: float = 0.0  # training only: random brightness, contrast and saturation, up to this fraction
     validation_images: int | None = 100  # val images scored after each epoch to keep "best" (None: all)
@@ -53,6 +54,8 @@ class GraspDetectorConfig:
     def __post_init__(self) -> None:
         if self.train_k not in TRAIN_K:
             raise ValueError(f"train_k must be one of {TRAIN_K}, got {self.train_k!r}")
+        if self.context_layers < 1:
+            raise ValueError(f"context_layers must be at least 1, got {self.context_layers}")
 
     def to_json(self) -> dict:
         return asdict(self)

@@ -28,12 +28,16 @@ class ObjectContext(nn.Module):
     """Per region: [its own C5 vector | k's embedding | its position in k], mixed back to C5's width."""
 
     def __init__(self, in_channels: int, roi_size: int, region_dim: int, dim: int, stride: int,
-                 classes: int = 0):
+                 classes: int = 0, layers: int = 1):
         super().__init__()
         self.roi_size, self.scale = roi_size, 1.0 / stride
         self.encode = nn.Sequential(nn.Flatten(), nn.Linear(in_channels * roi_size * roi_size, dim),
                                     nn.ReLU(inplace=True))
-        self.mix = nn.Sequential(nn.Linear(region_dim + dim + GEOMETRY, region_dim), nn.ReLU(inplace=True))
+        # more than one layer lets "where on k" and "what k is" combine before the heads read them
+        mixing: list[nn.Module] = [nn.Linear(region_dim + dim + GEOMETRY, region_dim), nn.ReLU(inplace=True)]
+        for _ in range(layers - 1):
+            mixing += [nn.Linear(region_dim, region_dim), nn.ReLU(inplace=True)]
+        self.mix = nn.Sequential(*mixing)
         self.dim = dim
         # training only: name k's class from its embedding, so that the embedding learns what the object is
         self.classify = nn.Linear(dim, classes) if classes else None

@@ -49,7 +49,7 @@ class GraspRoIHead(nn.Module):
         self.surface = nn.Linear(c5.out_dim, 1) if config.surface_head else None
         classes = len(CLASSES) if config.object_class_loss else 0
         self.object_context = (ObjectContext(in_channels, config.roi_size, c5.out_dim, config.object_context, stride,
-                                             classes)
+                                             classes, config.context_layers)
                                if config.use_k and config.object_context else None)
         self.object_class_loss = config.object_class_loss
 
