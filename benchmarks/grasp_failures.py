@@ -19,6 +19,7 @@ from pathlib import Path
 import torch
 
 from hitlgrasp.data.grasp_dataset import GraspDataset
+from hitlgrasp.data.synth.annotate import MAX_GRASPS_PER_OBJECT
 from hitlgrasp.evaluation.grasp_eval import centre_in_box, make_query, oracle_target
 from hitlgrasp.models.grasp_detector.io import load_detector
 from hitlgrasp.paths import DEFAULT_GRASP_WEIGHTS
@@ -53,6 +54,7 @@ def main() -> None:
     first_hit: Counter[int] = Counter()  # 0: no correct grasp in the top 10
     targets: Counter[str] = Counter()
     class_misses: Counter[str] = Counter()
+    capped, capped_misses = 0, 0  # targets at the generator's label cap (it samples more down to it), misses there
     for i in range(len(data)):
         sample = data[i]
         query = make_query(sample, "oracle")
@@ -61,6 +63,7 @@ def main() -> None:
         ranked = [p.grasp for p in model.predict(sample.image[None], [query.k], top=10)[0]]
         hits = [matches_any(g, query.truths) for g in ranked]
         name = sample.class_name(oracle_target(sample))
+        capped += len(query.truths) >= MAX_GRASPS_PER_OBJECT
         targets[name] += 1
         class_misses[name] += not (hits and hits[0])
         first_hit[hits.index(True) + 1 if any(hits) else 0] += 1
@@ -70,12 +73,16 @@ def main() -> None:
             kinds["top-1 correct"] += 1
         else:
             kinds[miss_kind(ranked[0], query.truths, sample.grasps, query.k.tolist())] += 1
+            capped_misses += len(query.truths) >= MAX_GRASPS_PER_OBJECT
     total = sum(kinds.values())
     print(f"{total} images; top-1: " + ", ".join(f"{k} {v}" for k, v in kinds.most_common()))
     ranks = [f"{rank}: {first_hit[rank]}" for rank in sorted(first_hit) if rank > 0]
     print("rank of the first correct grasp: " + ", ".join(ranks + [f"none in top 10: {first_hit[0]}"]))
     worst = [f"{name} {class_misses[name]}/{targets[name]}" for name, _ in class_misses.most_common(8)]
     print("top-1 misses by target class (most first): " + ", ".join(worst))
+    misses = total - kinds["top-1 correct"]
+    print(f"targets at the generator's cap of {MAX_GRASPS_PER_OBJECT} labels (where a good grasp may have lost "
+          f"its label to sampling): {capped} of {total}, top-1 missed on {capped_misses} (of {misses} misses)")
 
 
 if __name__ == "__main__":
