@@ -19,13 +19,13 @@ from pathlib import Path
 import torch
 
 from hitlgrasp.data.grasp_dataset import GraspDataset
-from hitlgrasp.data.synth.annotate import MAX_GRASPS_PER_OBJECT
 from hitlgrasp.evaluation.grasp_eval import centre_in_box, make_query, oracle_target
 from hitlgrasp.models.grasp_detector.io import load_detector
 from hitlgrasp.paths import DEFAULT_GRASP_WEIGHTS
 from hitlgrasp.structures.grasp import ANGLE_THRESHOLD_DEG, Grasp, angle_difference, matches_any
 
 FAR_PX = 8.0
+MANY_LABELS = 24  # the generator once kept at most this many labels per object, drawn at random
 
 
 def miss_kind(pred: Grasp, truths: list[Grasp], all_grasps: list[Grasp], k: list[float]) -> str:
@@ -54,7 +54,7 @@ def main() -> None:
     first_hit: Counter[int] = Counter()  # 0: no correct grasp in the top 10
     targets: Counter[str] = Counter()
     class_misses: Counter[str] = Counter()
-    capped, capped_misses = 0, 0  # targets at the generator's label cap (it samples more down to it), misses there
+    many, many_misses = 0, 0  # targets with MANY_LABELS or more labels, and misses there
     for i in range(len(data)):
         sample = data[i]
         query = make_query(sample, "oracle")
@@ -63,8 +63,8 @@ def main() -> None:
         ranked = [p.grasp for p in model.predict(sample.image[None], [query.k], top=10)[0]]
         hits = [matches_any(g, query.truths) for g in ranked]
         name = sample.class_name(oracle_target(sample))
-        at_cap = len(query.truths) >= MAX_GRASPS_PER_OBJECT
-        capped += at_cap
+        well_labelled = len(query.truths) >= MANY_LABELS
+        many += well_labelled
         targets[name] += 1
         class_misses[name] += not (hits and hits[0])
         first_hit[hits.index(True) + 1 if any(hits) else 0] += 1
@@ -74,7 +74,7 @@ def main() -> None:
             kinds["top-1 correct"] += 1
         else:
             kinds[miss_kind(ranked[0], query.truths, sample.grasps, query.k.tolist())] += 1
-            capped_misses += at_cap
+            many_misses += well_labelled
     total = sum(kinds.values())
     print(f"{total} images; top-1: " + ", ".join(f"{k} {v}" for k, v in kinds.most_common()))
     ranks = [f"{rank}: {first_hit[rank]}" for rank in sorted(first_hit) if rank > 0]
@@ -82,8 +82,8 @@ def main() -> None:
     worst = [f"{name} {class_misses[name]}/{targets[name]}" for name, _ in class_misses.most_common(8)]
     print("top-1 misses by target class (most first): " + ", ".join(worst))
     misses = total - kinds["top-1 correct"]
-    print(f"targets at the generator's cap of {MAX_GRASPS_PER_OBJECT} labels (where a good grasp may have lost "
-          f"its label to sampling): {capped} of {total}, top-1 missed on {capped_misses} (of {misses} misses)")
+    print(f"targets with {MANY_LABELS} or more labels: {many} of {total}, top-1 missed on {many_misses} "
+          f"(of {misses} misses)")
 
 
 if __name__ == "__main__":

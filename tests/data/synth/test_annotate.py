@@ -1,6 +1,10 @@
+from types import SimpleNamespace
+
 import numpy as np
 
-from hitlgrasp.data.synth.annotate import GRASP_SPACING, ROUND_ANGLES, part_candidates
+from hitlgrasp.data.synth import physics
+from hitlgrasp.data.synth.annotate import GRASP_SPACING, ROUND_ANGLES, object_grasps, part_candidates
+from hitlgrasp.data.synth.camera import Camera
 from hitlgrasp.data.synth.catalogue import Part
 
 
@@ -25,3 +29,20 @@ def test_a_slab_too_wide_to_grasp_is_pinched_at_its_rims():
     notebook = Part("box", (0.1, 0.07, 0.005))
     candidates = part_candidates(notebook, np.zeros(3), np.eye(3))
     assert len(candidates) == 4 and all(c.width < 0.03 for c in candidates)
+
+
+def test_an_object_keeps_every_visible_grasp_however_many():
+    """Labels GRASP_SPACING apart let any grasp along a part match one; dropping some would break that."""
+    client = physics.connect()
+    try:
+        physics.reset(client)
+        bars = [Part("box", (0.1, 0.025, 0.012), position=(0.0, y, 0.0)) for y in (-0.09, -0.03, 0.03, 0.09)]
+        body = physics.build_body(client, bars, ((0.0, 0.0, 0.012), (0.0, 0.0, 0.0, 1.0)))
+        camera = Camera.looking_down(320, 240, 60.0, 0.7, 89.0, 0.0)
+        sim = SimpleNamespace(client=client, camera=camera, segmentation=np.full((240, 320), body))
+        expected = sum(len(part_candidates(part, pos, rot))
+                       for part, (pos, rot) in zip(bars, physics.part_world_poses(client, body, bars)))
+        assert expected > 24
+        assert len(object_grasps(sim, body, bars)) == expected
+    finally:
+        physics.pb.disconnect(client)

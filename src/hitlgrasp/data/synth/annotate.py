@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import random
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,7 +21,6 @@ GRASP_SPACING = 0.02  # close enough that any grasp along a part lies within a r
 MAX_POSITIONS = 9  # grasp positions along one axis of a part
 EDGE_GRASP_WIDTH = 0.024  # a pinch across the rim of a slab too wide to grasp whole
 THIN_SLAB = 0.03
-MAX_GRASPS_PER_OBJECT = 24
 ROUND_ANGLES = (0.0, 30.0, 60.0, 90.0, 120.0, 150.0)  # closing directions around round parts
 MIN_VISIBLE_PIXELS = 25
 UP = np.array([0.0, 0.0, 1.0])
@@ -113,7 +111,9 @@ def _visible(grasp: Grasp, seg: np.ndarray, body: int) -> bool:
     return bool(seg[v, u] == body)
 
 
-def object_grasps(sim: SimulatedScene, body: int, parts: list[Part], rng: random.Random) -> list[Grasp]:
+def object_grasps(sim: SimulatedScene, body: int, parts: list[Part]) -> list[Grasp]:
+    """Every visible candidate, none dropped: the candidates are GRASP_SPACING apart so that any grasp
+    along a part matches a label, which holds only while all of them are kept."""
     grasps = []
     for part, (pos, rot) in zip(parts, physics.part_world_poses(sim.client, body, parts)):
         if not part.graspable:
@@ -122,12 +122,10 @@ def object_grasps(sim: SimulatedScene, body: int, parts: list[Part], rng: random
             grasp = image_grasp(candidate, sim.camera)
             if grasp is not None and _visible(grasp, sim.segmentation, body):
                 grasps.append(grasp)
-    if len(grasps) > MAX_GRASPS_PER_OBJECT:
-        grasps = rng.sample(grasps, MAX_GRASPS_PER_OBJECT)
     return grasps
 
 
-def annotate(sim: SimulatedScene, image_id: str, rng: random.Random) -> tuple[Scene, np.ndarray, dict]:
+def annotate(sim: SimulatedScene, image_id: str) -> tuple[Scene, np.ndarray, dict]:
     """(VMRD scene, segmentation by VMRD index, metadata to rebuild the scene exactly)."""
     client = sim.client
     height, width = sim.segmentation.shape
@@ -155,7 +153,7 @@ def annotate(sim: SimulatedScene, image_id: str, rng: random.Random) -> tuple[Sc
         index_seg[sim.segmentation == placed.body] = index
         fathers, children = tree_lists_from_pairs(pairs, index)
         objects.append(SceneObject(index, placed.name, boxes[placed.body], fathers, children))
-        for grasp in object_grasps(sim, placed.body, placed.parts, rng):
+        for grasp in object_grasps(sim, placed.body, placed.parts):
             labels.append(GraspLabel(grasp, index, "0"))
     scene = Scene(image_id, width, height, objects, labels, f"{image_id}.jpg")
     meta = {

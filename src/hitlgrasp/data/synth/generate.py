@@ -71,7 +71,7 @@ def generate_one(options: GenerateOptions, n: int) -> tuple[str, int]:
     for _ in range(MAX_ATTEMPTS):  # objects can roll out of view; redraw until two are visible
         sim = simulate_scene(_worker["client"], rng, DOMAINS[options.domain], options.width, options.height,
                              _worker["scratch"])
-        scene, index_seg, meta = annotate(sim, image_id, rng)
+        scene, index_seg, meta = annotate(sim, image_id)
         if len(scene.objects) >= MIN_OBJECTS:
             break
     meta["domain"], meta["seed"] = options.domain, options.seed
