@@ -15,7 +15,7 @@ from hitlgrasp.models.grasp_detector.training import GraspTask  # noqa: E402
 from tiny import SAMPLE_SIM, tiny_config, tiny_settings  # noqa: E402
 
 if __name__ == "__main__":
-    cfg = tiny_config()
+    cfg = tiny_config(validation_images=2)
     data = GraspDataset(SAMPLE_SIM, None, cfg.width, cfg.height)
     settings = tiny_settings(**(json.loads(sys.argv[2]) if len(sys.argv) > 2 else {}))
-    Trainer(GraspTask(cfg, data, val_images=2), data, Path(sys.argv[1]), settings, progress=False).fit()
+    Trainer(GraspTask(cfg, data), data, Path(sys.argv[1]), settings, progress=False).fit()

@@ -22,8 +22,8 @@ def data():
 
 
 def train(data, out: Path, **settings):
-    cfg = tiny_config()
-    return Trainer(GraspTask(cfg, data, val_images=2), data, out, tiny_settings(**settings), progress=False).fit()
+    cfg = tiny_config(validation_images=2)
+    return Trainer(GraspTask(cfg, data), data, out, tiny_settings(**settings), progress=False).fit()
 
 
 def test_checkpoints_written_and_resumed(data, tmp_path: Path):

@@ -25,8 +25,7 @@ def test_validation_scores_as_many_images_as_configured(monkeypatch):
 
     monkeypatch.setattr(training, "evaluate_grasps", count)
     data = GraspDataset(SAMPLE_SIM, None, 96, 72)
-    for config, override in ((tiny_config(validation_images=3), None), (tiny_config(validation_images=None), None),
-                             (tiny_config(), 2)):
-        task = GraspTask(config, data, override)
+    for config in (tiny_config(validation_images=3), tiny_config(validation_images=None)):
+        task = GraspTask(config, data)
         task.validate(task.build_model())
-    assert seen == [3, len(data), 2]
+    assert seen == [3, len(data)]

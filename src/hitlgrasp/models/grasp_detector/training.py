@@ -37,10 +37,8 @@ def with_k(sample: GraspSample, position: int | None) -> tuple[dict[str, Tensor]
 class GraspTask:
     name = "grasp"
 
-    def __init__(self, config: GraspDetectorConfig, val_set: GraspDataset | None, val_images: int | None = None):
-        """``val_images`` overrides the config's ``validation_images``."""
+    def __init__(self, config: GraspDetectorConfig, val_set: GraspDataset | None):
         self.config, self.val_set = config, val_set
-        self.val_images = val_images if val_images is not None else config.validation_images
         self.metric = "R@1"
         j = config.colour_jitter
         self.jitter = ColorJitter(brightness=j, contrast=j, saturation=j) if j else None
@@ -64,7 +62,8 @@ class GraspTask:
         if self.val_set is None or len(self.val_set) == 0:
             return {}
         mode = "oracle" if self.config.use_k else "end2end"
-        count = len(self.val_set) if self.val_images is None else min(self.val_images, len(self.val_set))
+        limit = self.config.validation_images
+        count = len(self.val_set) if limit is None else min(limit, len(self.val_set))
         metrics = evaluate_grasps(model, (self.val_set[i] for i in range(count)), mode,
                                   any_free=not self.config.use_k)
         return {k: metrics[k] for k in ("R@1", "R@5", "P@1")}
