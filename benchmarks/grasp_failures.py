@@ -63,8 +63,8 @@ def main() -> None:
         ranked = [p.grasp for p in model.predict(sample.image[None], [query.k], top=10)[0]]
         hits = [matches_any(g, query.truths) for g in ranked]
         name = sample.class_name(oracle_target(sample))
-        well_labelled = len(query.truths) >= MANY_LABELS
-        many += well_labelled
+        many_labelled = len(query.truths) >= MANY_LABELS
+        many += many_labelled
         targets[name] += 1
         class_misses[name] += not (hits and hits[0])
         first_hit[hits.index(True) + 1 if any(hits) else 0] += 1
@@ -74,7 +74,7 @@ def main() -> None:
             kinds["top-1 correct"] += 1
         else:
             kinds[miss_kind(ranked[0], query.truths, sample.grasps, query.k.tolist())] += 1
-            many_misses += well_labelled
+            many_misses += many_labelled
     total = sum(kinds.values())
     print(f"{total} images; top-1: " + ", ".join(f"{k} {v}" for k, v in kinds.most_common()))
     ranks = [f"{rank}: {first_hit[rank]}" for rank in sorted(first_hit) if rank > 0]
