@@ -31,18 +31,14 @@ def test_a_slab_too_wide_to_grasp_is_pinched_at_its_rims():
     assert len(candidates) == 4 and all(c.width < 0.03 for c in candidates)
 
 
-def test_an_object_keeps_every_visible_grasp_however_many():
+def test_an_object_keeps_every_visible_grasp_however_many(client):
     """Labels GRASP_SPACING apart let any grasp along a part match one; dropping some would break that."""
-    client = physics.connect()
-    try:
-        physics.reset(client)
-        bars = [Part("box", (0.1, 0.025, 0.012), position=(0.0, y, 0.0)) for y in (-0.09, -0.03, 0.03, 0.09)]
-        body = physics.build_body(client, bars, ((0.0, 0.0, 0.012), (0.0, 0.0, 0.0, 1.0)))
-        camera = Camera.looking_down(320, 240, 60.0, 0.7, 89.0, 0.0)
-        sim = SimpleNamespace(client=client, camera=camera, segmentation=np.full((240, 320), body))
-        expected = sum(len(part_candidates(part, pos, rot))
-                       for part, (pos, rot) in zip(bars, physics.part_world_poses(client, body, bars)))
-        assert expected > 24
-        assert len(object_grasps(sim, body, bars)) == expected
-    finally:
-        physics.pb.disconnect(client)
+    physics.reset(client)
+    bars = [Part("box", (0.1, 0.025, 0.012), position=(0.0, y, 0.0)) for y in (-0.09, -0.03, 0.03, 0.09)]
+    body = physics.build_body(client, bars, ((0.0, 0.0, 0.012), (0.0, 0.0, 0.0, 1.0)))
+    camera = Camera.looking_down(320, 240, 60.0, 0.7, 89.0, 0.0)
+    sim = SimpleNamespace(client=client, camera=camera, segmentation=np.full((240, 320), body))
+    expected = sum(len(part_candidates(part, pos, rot))
+                   for part, (pos, rot) in zip(bars, physics.part_world_poses(client, body, bars)))
+    assert expected > 24
+    assert len(object_grasps(sim, body, bars)) == expected

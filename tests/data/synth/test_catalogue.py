@@ -7,13 +7,6 @@ from hitlgrasp.data.synth.catalogue import BUILDERS, make_parts
 from hitlgrasp.structures.scene import CLASSES
 
 
-@pytest.fixture(scope="module")
-def client():
-    cid = physics.connect()
-    yield cid
-    physics.pb.disconnect(cid)
-
-
 @pytest.mark.parametrize("name", CLASSES)
 def test_every_class_builds_a_body_of_plausible_size(client, name):
     physics.reset(client)
