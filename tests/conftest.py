@@ -1,4 +1,5 @@
-"""Hand-made VMRD fixtures: the paper's example scene (phone on box on notebook, apple beside)."""
+"""Shared fixtures: the paper's hand-made VMRD example scene (phone on box on notebook, apple beside)
+and a pybullet client for the generator tests."""
 
 from __future__ import annotations
 
@@ -45,3 +46,13 @@ def write_vmrd_root(root: Path, xml: str = PAPER_EXAMPLE_XML, grasps: str = PAPE
 @pytest.fixture
 def vmrd_root(tmp_path: Path) -> Path:
     return write_vmrd_root(tmp_path / "vmrd")
+
+
+@pytest.fixture(scope="module")
+def client():
+    """A headless pybullet client shared by a module's generator tests."""
+    from hitlgrasp.data.synth import physics
+
+    cid = physics.connect()
+    yield cid
+    physics.pb.disconnect(cid)
