@@ -20,8 +20,8 @@ import torch
 
 from hitlgrasp.data.grasp_dataset import GraspDataset
 from hitlgrasp.evaluation.grasp_eval import centre_in_box, make_query, oracle_target
-from hitlgrasp.models.grasp_detector.io import load_detector
 from hitlgrasp.paths import DEFAULT_GRASP_WEIGHTS
+from hitlgrasp.registry import load
 from hitlgrasp.structures.grasp import ANGLE_THRESHOLD_DEG, Grasp, angle_difference, matches_any
 
 FAR_PX = 8.0
@@ -48,8 +48,9 @@ def main() -> None:
     parser.add_argument("--checkpoint", type=Path, default=DEFAULT_GRASP_WEIGHTS["oracle"])
     args = parser.parse_args()
     torch.set_num_threads(2)
-    model = load_detector(args.checkpoint)
-    data = GraspDataset(args.data, args.split, model.config.width, model.config.height)
+    loaded = load(args.checkpoint)
+    model, flip_test = loaded.model, loaded.config.eval.flip_test
+    data = GraspDataset(args.data, args.split, loaded.config.model.width, loaded.config.model.height)
     kinds: Counter[str] = Counter()
     first_hit: Counter[int] = Counter()  # 0: no correct grasp in the top 10
     targets: Counter[str] = Counter()
@@ -60,7 +61,7 @@ def main() -> None:
         query = make_query(sample, "oracle")
         if query is None:
             continue
-        ranked = [p.grasp for p in model.predict(sample.image[None], [query.k], top=10)[0]]
+        ranked = [p.grasp for p in model.predict(sample.image[None], [query.k], top=10, flip_test=flip_test)[0]]
         hits = [matches_any(g, query.truths) for g in ranked]
         name = sample.class_name(oracle_target(sample))
         many_labelled = len(query.truths) >= MANY_LABELS

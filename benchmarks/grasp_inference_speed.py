@@ -14,8 +14,8 @@ import torch
 
 from hitlgrasp.data.grasp_dataset import GraspDataset
 from hitlgrasp.evaluation.grasp_eval import make_query
-from hitlgrasp.models.grasp_detector.io import load_detector
 from hitlgrasp.paths import DEFAULT_GRASP_WEIGHTS
+from hitlgrasp.registry import load
 
 from cpu_steal import StealMeter
 
@@ -30,8 +30,9 @@ def main() -> None:
     parser.add_argument("--limit", type=int)
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
-    model = load_detector(args.checkpoint or DEFAULT_GRASP_WEIGHTS[args.mode])
-    data = GraspDataset(args.data, args.split, model.config.width, model.config.height)
+    loaded = load(args.checkpoint or DEFAULT_GRASP_WEIGHTS[args.mode])
+    model, flip_test = loaded.model, loaded.config.eval.flip_test
+    data = GraspDataset(args.data, args.split, loaded.config.model.width, loaded.config.model.height)
     count = min(args.limit or len(data), len(data))
     times = []
     with StealMeter() as steal:
@@ -42,7 +43,7 @@ def main() -> None:
                 continue
             ks = [query.k] if args.mode == "oracle" else None
             start = time.perf_counter()
-            model.predict(sample.image[None], ks, top=10)
+            model.predict(sample.image[None], ks, top=10, flip_test=flip_test)
             times.append(time.perf_counter() - start)
     times = times[1:] or times  # the first call warms up
     print(f"{args.mode}: median {1000 * statistics.median(times):.1f} ms per image, "

@@ -12,8 +12,8 @@ from pathlib import Path
 
 from hitlgrasp.data.grasp_dataset import GraspDataset
 from hitlgrasp.evaluation.grasp_eval import k_following
-from hitlgrasp.models.grasp_detector.io import load_detector
 from hitlgrasp.paths import DEFAULT_GRASP_WEIGHTS, SAMPLES
+from hitlgrasp.registry import load
 
 
 def main() -> None:
@@ -21,9 +21,10 @@ def main() -> None:
     parser.add_argument("--checkpoint", type=Path, default=DEFAULT_GRASP_WEIGHTS["oracle"])
     parser.add_argument("--data", type=Path, default=SAMPLES / "sim")
     args = parser.parse_args()
-    model = load_detector(args.checkpoint)
-    data = GraspDataset(args.data, None, model.config.width, model.config.height)
-    followed, tried = k_following(model, (data[i] for i in range(len(data))))
+    loaded = load(args.checkpoint)
+    model, config = loaded.model, loaded.config
+    data = GraspDataset(args.data, None, config.model.width, config.model.height)
+    followed, tried = k_following(model, (data[i] for i in range(len(data))), flip_test=config.eval.flip_test)
     print(f"{followed}/{tried} k-queries put all top-3 grasps on the chosen object")
 
 

@@ -6,7 +6,7 @@ from pathlib import Path
 from click.testing import CliRunner
 
 from hitlgrasp.cli import main
-from tiny import SAMPLE_SIM, tiny_config, tiny_settings
+from tiny import SAMPLE_SIM, tiny_run
 
 
 def run(*args):
@@ -14,9 +14,7 @@ def run(*args):
 
 
 def write_config(path: Path, **model) -> Path:
-    from dataclasses import asdict
-
-    path.write_text(json.dumps({"model": tiny_config(**model).to_json(), "train": asdict(tiny_settings())}))
+    path.write_text(json.dumps(tiny_run(model=model).to_json()))
     return path
 
 
@@ -74,3 +72,60 @@ def test_bad_inputs_give_one_line(tmp_path: Path):
     result = run("eval", "grasp", "--data", SAMPLE_SIM, "--split", "val", "--checkpoint", tmp_path / "nothing",
                  "--mode", "oracle")
     assert result.exit_code == 1
+
+
+def test_train_and_eval_help_list_the_registered_tasks():
+    for group in ("train", "eval"):
+        result = run(group, "--help")
+        assert result.exit_code == 0 and "grasp" in result.output, result.output
+
+
+def one_error_line(result) -> str:
+    lines = [line for line in result.output.splitlines() if line.strip()]
+    assert result.exit_code == 1 and "Traceback" not in result.output, result.output
+    assert len(lines) == 1, result.output
+    return lines[0]
+
+
+def test_a_wrongly_typed_config_value_is_one_line_naming_the_key(tmp_path: Path):
+    for section, key, value in (("model", "use_k", "false"), ("train", "lr", "1e-3"), ("eval", "flip_test", 1)):
+        bad = tmp_path / f"{key}.json"
+        bad.write_text(json.dumps({section: {key: value}}))
+        line = one_error_line(run("train", "grasp", "--data", SAMPLE_SIM, "--config", bad, "--out", tmp_path / "x"))
+        assert f"{section}.{key}" in line and str(bad) in line
+    assert not (tmp_path / "x").exists()  # nothing started
+
+
+def test_set_overrides_any_key_and_is_checked_like_the_file(tmp_path: Path):
+    config = write_config(tmp_path / "tiny.json")
+    for override, words in (("train.lr=abc", "train.lr"), ("train.lrr=1", "train.lrr: unknown key"),
+                            ("train.batch_size=0", "train.batch_size"), ("model.backbone=vgg", "model.backbone"),
+                            ("lr=1", "SECTION.KEY=VALUE")):
+        line = one_error_line(run("train", "grasp", "--data", SAMPLE_SIM, "--config", config, "--out",
+                                  tmp_path / "x", "--set", override))
+        assert words in line, line
+    out = tmp_path / "run"
+    result = run("train", "grasp", "--data", SAMPLE_SIM, "--config", config, "--out", out, "--quiet",
+                 "--set", "train.lr=5e-4", "--set", "model.use_k=false", "--set", "model.surface_head=false")
+    assert result.exit_code == 0, result.output
+    recorded = json.loads((out / "last.json").read_text())["config"]
+    assert recorded["train"]["lr"] == 5e-4 and recorded["model"]["use_k"] is False
+
+
+def test_eval_refuses_what_it_could_not_write_before_any_work(tmp_path: Path):
+    result = run("eval", "grasp", "--data", SAMPLE_SIM, "--split", "all", "--mode", "oracle",
+                 "--json", tmp_path / "missing" / "m.json")
+    assert "does not exist" in one_error_line(result)
+    result = run("eval", "grasp", "--data", SAMPLE_SIM, "--split", "all", "--mode", "oracle",
+                 "--set", "model.use_k=false")
+    assert "eval section" in one_error_line(result)
+
+
+def test_training_into_a_folder_of_another_task_is_refused(tmp_path: Path):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "last.json").write_text(json.dumps({"task": "captioner", "config": {}}))
+    (out / "last.safetensors").write_bytes(b"")
+    config = write_config(tmp_path / "tiny.json")
+    line = one_error_line(run("train", "grasp", "--data", SAMPLE_SIM, "--config", config, "--out", out, "--quiet"))
+    assert "not a grasp training checkpoint" in line

@@ -1,22 +1,29 @@
-"""Every shipped training config parses into a model config and training settings, and builds."""
+"""Every shipped config parses strictly into its task's run config, and the model builds."""
 
 import pytest
 
-from hitlgrasp.engine.trainer import TrainSettings
-from hitlgrasp.models.grasp_detector import GraspDetector, GraspDetectorConfig
-from hitlgrasp.models.grasp_detector.io import read_run_config
+from hitlgrasp.config import load_run_config
+from hitlgrasp.models.grasp_detector import GraspDetector, GraspRunConfig
 from hitlgrasp.paths import CONFIGS
 
 FILES = sorted(CONFIGS.rglob("*.json"))
 
 
 def test_configs_are_found():
-    assert len(FILES) >= 6
+    assert {p.stem for p in FILES} >= {"grasp_kgpn", "grasp_end2end"}
 
 
 @pytest.mark.parametrize("path", FILES, ids=lambda p: p.stem)
 def test_config_builds(path):
-    model, train = read_run_config(path)
-    settings = TrainSettings.from_json(train)
-    assert settings.max_minutes and settings.max_minutes <= 60  # the issue's training budget
-    GraspDetector(GraspDetectorConfig.from_json(model))
+    config = load_run_config(GraspRunConfig, path)
+    assert config.train.max_minutes and config.train.max_minutes <= 60  # the issue's training budget
+    GraspDetector(config.model)
+
+
+def test_pilot_overrides_in_the_docs_apply():
+    """docs/grasp_detector.md reruns the pilots as overrides of the committed config."""
+    pilot = ["model.context_layers=1", "eval.flip_test=false", "train.validation_images=100", "train.epochs=1",
+             "train.max_minutes=14", "model.channels=[24, 48, 96]", "model.object_context=0"]
+    config = load_run_config(GraspRunConfig, CONFIGS / "grasp_kgpn.json", pilot)
+    assert config.model.channels == (24, 48, 96) and config.model.object_context == 0
+    assert not config.eval.flip_test and config.train.epochs == 1

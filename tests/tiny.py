@@ -5,8 +5,8 @@ from __future__ import annotations
 import torch
 
 from hitlgrasp.data.grasp_dataset import GraspDataset, GraspSample
-from hitlgrasp.engine.trainer import TrainSettings
 from hitlgrasp.models.grasp_detector import GraspDetector, GraspDetectorConfig
+from hitlgrasp.models.grasp_detector.config import GraspEvalSettings, GraspRunConfig, GraspTrainSettings
 from hitlgrasp.paths import SAMPLES
 
 SAMPLE_SIM = SAMPLES / "sim"
@@ -20,10 +20,17 @@ def tiny_config(**overrides) -> GraspDetectorConfig:
     return GraspDetectorConfig(**values)
 
 
-def tiny_settings(**overrides) -> TrainSettings:
-    values = dict(epochs=1, batch_size=2, lr=1e-3, warmup_steps=2, limit_batches=2, checkpoint_minutes=60)
+def tiny_settings(**overrides) -> GraspTrainSettings:
+    values = dict(epochs=1, batch_size=2, lr=1e-3, warmup_steps=2, limit_batches=2, checkpoint_minutes=60,
+                  validation_images=2)
     values.update(overrides)
-    return TrainSettings(**values)
+    return GraspTrainSettings(**values)
+
+
+def tiny_run(model: dict | None = None, train: dict | None = None, **evaluation) -> GraspRunConfig:
+    """A whole run config of the tiny detector."""
+    return GraspRunConfig(model=tiny_config(**(model or {})), train=tiny_settings(**(train or {})),
+                          eval=GraspEvalSettings(**evaluation))
 
 
 def tiny_kgpn_step(**overrides) -> tuple[GraspDetector, GraspSample]:

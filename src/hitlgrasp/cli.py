@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 from typing import NoReturn
@@ -18,16 +19,20 @@ def fail(lines: list[str] | str, code: int = 1) -> NoReturn:
     sys.exit(code)
 
 
-def relaunch_under_torchrun(processes: int, args: list[str]) -> int:
-    """Run ``hitlgrasp ARGS`` as ``processes`` data-parallel processes on this machine; their exit status.
-    torchrun gives each one thread, which on a CPU trains faster than one process with all threads."""
-    import subprocess
+class RecordingGroup(click.Group):
+    """The top-level group; it keeps the user's own arguments, which ``--processes`` hands to torchrun."""
 
-    return subprocess.call([sys.executable, "-m", "torch.distributed.run", "--standalone",
-                            f"--nproc_per_node={processes}", "-m", "hitlgrasp.cli", *args])
+    def make_context(self, info_name, args, parent=None, **extra):  # type: ignore[override]
+        ctx = super().make_context(info_name, list(args), parent=parent, **extra)
+        ctx.meta["hitlgrasp.argv"] = list(args)
+        return ctx
 
 
-@click.group()
+def user_arguments() -> list[str]:
+    return list(click.get_current_context().meta.get("hitlgrasp.argv", sys.argv[1:]))
+
+
+@click.group(cls=RecordingGroup)
 @click.version_option(package_name="hitlgrasp")
 def main() -> None:
     """Human-in-the-loop robotic grasping with a language scene representation."""
@@ -107,7 +112,7 @@ def validate_command(root: Path) -> None:
 def show_command(root: Path, image_id: str, out: Path) -> None:
     """Draw boxes, classes, relations and grasp rectangles of one image."""
     from hitlgrasp.data.draw import save_render
-    from hitlgrasp.data.lvmrd import read_lvmrd
+    from hitlgrasp.data.lvmrd import lvmrd_path, read_lvmrd
     from hitlgrasp.data.vmrd import image_path, read_scene
 
     try:
@@ -116,7 +121,7 @@ def show_command(root: Path, image_id: str, out: Path) -> None:
         fail([str(p) for p in err.problems])
     except FileNotFoundError:
         fail(f"{root}: no image {image_id!r}")
-    lvmrd = read_lvmrd(root, image_id) if (root / "LVMRD" / f"{image_id}.json").exists() else None
+    lvmrd = read_lvmrd(root, image_id) if lvmrd_path(root, image_id).exists() else None
     if lvmrd is None:
         from hitlgrasp.data.lvmrd import build_lvmrd
 
@@ -128,110 +133,154 @@ def show_command(root: Path, image_id: str, out: Path) -> None:
     click.echo(f"wrote {out}")
 
 
-@main.group()
+def relaunch_under_torchrun(processes: int, args: list[str]) -> int:
+    """Run ``hitlgrasp ARGS`` as ``processes`` data-parallel processes on this machine; their exit status.
+    torchrun gives each one thread, which on a CPU trains faster than one process with all threads."""
+    import subprocess
+
+    return subprocess.call([sys.executable, "-m", "torch.distributed.run", "--standalone",
+                            f"--nproc_per_node={processes}", "-m", "hitlgrasp.cli", *args])
+
+
+class TaskGroup(click.Group):
+    """``train`` and ``eval``: one subcommand per registered task, built on first use."""
+
+    def __init__(self, *args, make_command, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.make_command = make_command
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        from hitlgrasp.registry import tasks
+
+        return list(tasks())
+
+    def get_command(self, ctx: click.Context, name: str) -> click.Command | None:
+        from hitlgrasp.registry import tasks
+
+        spec = tasks().get(name)
+        return self.make_command(spec) if spec else None
+
+
+def ensure_writable_file(path: Path | None) -> None:
+    """Refuse an output file that could not be written, before any work is done."""
+    if path is None:
+        return
+    if path.exists() and not path.is_file():
+        fail(f"{path}: exists and is not a regular file")
+    if not path.parent.is_dir():
+        fail(f"{path}: folder {path.parent} does not exist")
+    if not os.access(path.parent, os.W_OK):
+        fail(f"{path}: folder {path.parent} is not writable")
+
+
+SET_HELP = "Override any config key: SECTION.KEY=VALUE with a JSON value, e.g. --set train.lr=5e-4 (repeatable)."
+
+
+def make_train_command(spec) -> click.Command:
+    def run(data_root: Path, config_file: Path | None, out: Path, overrides: tuple[str, ...], quiet: bool,
+            processes: int) -> None:
+        from hitlgrasp.config import ConfigError, load_run_config
+        from hitlgrasp.engine import distributed
+        from hitlgrasp.engine.checkpoint import CheckpointError
+        from hitlgrasp.engine.trainer import Trainer
+
+        try:
+            config = load_run_config(spec.config_class, config_file, overrides)
+            task, train_set = spec.training(config, data_root)
+        except ConfigError as err:
+            fail(str(err).splitlines())
+        except DatasetError as err:
+            fail([str(p) for p in err.problems])
+        if len(train_set) == 0:
+            fail(f"{data_root}: the train split is empty")
+        if processes > 1 and distributed.world_size() == 1:
+            sys.exit(relaunch_under_torchrun(processes, user_arguments()))
+        try:
+            info = Trainer(task, train_set, out, progress=not quiet).fit()
+        except CheckpointError as err:
+            fail(str(err))
+        if distributed.is_main():
+            click.echo(f"trained {info['global_step']} steps in {info['train_seconds'] / 60:.1f} min; "
+                       f"best {info['metric']} {info['best_metric']}; checkpoints in {out}")
+
+    params = [
+        click.Option(["--data", "data_root"], required=True,
+                     type=click.Path(exists=True, file_okay=False, path_type=Path)),
+        click.Option(["--config", "config_file"], type=click.Path(exists=True, dir_okay=False, path_type=Path),
+                     help="JSON with 'model', 'train' and 'eval' sections; keys left out take their defaults."),
+        click.Option(["--out"], required=True, type=click.Path(file_okay=False, path_type=Path)),
+        click.Option(["--set", "overrides"], multiple=True, metavar="SECTION.KEY=VALUE", help=SET_HELP),
+        click.Option(["--quiet"], is_flag=True, help="No progress bar."),
+        click.Option(["--processes"], type=click.IntRange(1), default=1, show_default=True,
+                     help="Data-parallel processes of one thread each (runs itself under torchrun, gloo); "
+                          "each takes the configured batch size."),
+    ]
+    return click.Command(spec.name, callback=run, params=params, short_help=spec.summary,
+                         help=f"Train the {spec.name} task (resumes from OUT/last when it exists). {spec.summary}")
+
+
+def make_eval_command(spec) -> click.Command:
+    def run(data_root: Path, split: str, checkpoint: Path | None, json_out: Path | None, limit: int | None,
+            overrides: tuple[str, ...], **options) -> None:
+        import json
+
+        from hitlgrasp.config import ConfigError, apply_overrides, validate_config
+        from hitlgrasp.engine.checkpoint import CheckpointError
+        from hitlgrasp.registry import EvalRequest, load
+
+        ensure_writable_file(json_out)
+        not_eval = [o for o in overrides if not o.startswith("eval.")]
+        if not_eval:
+            fail(f"--set {not_eval[0]!r}: evaluation can only change the eval section (eval.KEY=VALUE)")
+        checkpoint = checkpoint or spec.default_checkpoint(options)
+        if checkpoint is None:
+            fail(f"no committed weights for {spec.name}; pass --checkpoint")
+        try:
+            loaded = load(checkpoint)
+            if loaded.spec.name != spec.name:
+                fail(f"{checkpoint} is a {loaded.spec.name} checkpoint, not {spec.name}")
+            config = validate_config(spec.config_class, apply_overrides(loaded.config.to_json(), overrides),
+                                     "--set")
+            report = spec.evaluate(loaded.model, config, EvalRequest(data_root, split, limit, options))
+        except (CheckpointError, ConfigError) as err:
+            fail(str(err).splitlines())
+        except DatasetError as err:
+            fail([str(p) for p in err.problems])
+        except ValueError as err:
+            fail(f"{checkpoint}: {err}")
+        for line in report.lines:
+            click.echo(line)
+        if json_out:
+            record = report.metrics | {"task": spec.name, "split": split, "checkpoint": str(checkpoint)}
+            json_out.write_text(json.dumps(record, indent=1))
+
+    params = [
+        click.Option(["--data", "data_root"], required=True,
+                     type=click.Path(exists=True, file_okay=False, path_type=Path)),
+        click.Option(["--split"], default="test", show_default=True,
+                     type=click.Choice(["train", "val", "test", "all"])),
+        click.Option(["--checkpoint"], type=click.Path(path_type=Path),
+                     help="Checkpoint stem, .safetensors/.json file or training folder; default: the committed "
+                          "weights."),
+        click.Option(["--json", "json_out"], type=click.Path(dir_okay=False, path_type=Path),
+                     help="Also write the figures to this JSON file."),
+        click.Option(["--limit"], type=click.IntRange(1), help="Score only the first N images of the split."),
+        click.Option(["--set", "overrides"], multiple=True, metavar="eval.KEY=VALUE",
+                     help="Override a key of the checkpoint's eval section (repeatable)."),
+        *spec.eval_options(),
+    ]
+    return click.Command(spec.name, callback=run, params=params, short_help=spec.summary,
+                         help=f"Evaluate a {spec.name} checkpoint. {spec.summary}")
+
+
+@main.group(cls=TaskGroup, make_command=make_train_command)
 def train() -> None:
-    """Train models (resumes from OUT/last when it exists)."""
+    """Train a registered model (resumes from OUT/last when it exists)."""
 
 
-@main.group("eval")
+@main.group("eval", cls=TaskGroup, make_command=make_eval_command)
 def evaluate() -> None:
-    """Evaluate trained models."""
-
-
-@train.command("grasp")
-@click.option("--data", "data_root", required=True, type=click.Path(exists=True, file_okay=False, path_type=Path))
-@click.option("--config", "config_file", type=click.Path(exists=True, dir_okay=False, path_type=Path),
-              help="JSON with 'model' (GraspDetectorConfig) and 'train' (TrainSettings) sections.")
-@click.option("--out", required=True, type=click.Path(file_okay=False, path_type=Path))
-@click.option("--quiet", is_flag=True, help="No progress bar.")
-@click.option("--processes", type=click.IntRange(1), default=1, show_default=True,
-              help="Data-parallel processes of one thread each (runs itself under torchrun, gloo); "
-                   "each takes the configured batch size.")
-def train_grasp_command(data_root: Path, config_file: Path | None, out: Path, quiet: bool, processes: int) -> None:
-    """Train the K-GPN grasp detector (or End2End with "use_k": false)."""
-    from hitlgrasp.data.grasp_dataset import GraspDataset
-    from hitlgrasp.engine import distributed
-    from hitlgrasp.engine.trainer import Trainer, TrainSettings
-    from hitlgrasp.models.grasp_detector import GraspDetectorConfig
-    from hitlgrasp.models.grasp_detector.io import read_run_config
-    from hitlgrasp.models.grasp_detector.training import GraspTask
-
-    try:
-        model_overrides, train_settings = read_run_config(config_file)
-        config = GraspDetectorConfig.from_json(model_overrides)
-        settings = TrainSettings.from_json(train_settings)
-        train_set = GraspDataset(data_root, "train", config.width, config.height, flip=True)
-        val_set = GraspDataset(data_root, "val", config.width, config.height)
-    except (ValueError, TypeError) as err:
-        fail(f"bad configuration: {err}")
-    except DatasetError as err:
-        fail([str(p) for p in err.problems])
-    if len(train_set) == 0:
-        fail(f"{data_root}: the train split is empty")
-    if processes > 1 and distributed.world_size() == 1:
-        sys.exit(relaunch_under_torchrun(processes, ["train", "grasp", "--data", str(data_root), "--out", str(out)]
-                                         + (["--config", str(config_file)] if config_file else [])
-                                         + (["--quiet"] if quiet else [])))
-    info = Trainer(GraspTask(config, val_set), train_set, out, settings, progress=not quiet).fit()
-    if distributed.is_main():
-        click.echo(f"trained {info['global_step']} steps in {info['train_seconds'] / 60:.1f} min; "
-                   f"best {info['metric']} {info['best_metric']}; checkpoints in {out}")
-
-
-@evaluate.command("grasp")
-@click.option("--data", "data_root", required=True, type=click.Path(exists=True, file_okay=False, path_type=Path))
-@click.option("--split", default="test", show_default=True, type=click.Choice(["train", "val", "test", "all"]))
-@click.option("--checkpoint", type=click.Path(path_type=Path),
-              help="Checkpoint stem or .safetensors file; default: the committed weights for the mode.")
-@click.option("--mode", required=True, type=click.Choice(["oracle", "end2end"]))
-@click.option("--json", "json_out", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--limit", type=click.IntRange(1), help="Score only the first N images of the split.")
-@click.option("--any-free", is_flag=True,
-              help="end2end only: also count a grasp on any collision-free object, not just the target.")
-@click.option("--flip-test/--no-flip-test", default=None,
-              help="Average each region over the image and its mirror image, or not; default: as the checkpoint's "
-                   "config says.")
-def eval_grasp_command(data_root: Path, split: str, checkpoint: Path | None, mode: str, json_out: Path | None,
-                       limit: int | None, any_free: bool, flip_test: bool | None) -> None:
-    """R@1..10 and P@1..10 (percent) of the grasp detector, scored on each image's target object."""
-    import json
-
-    from hitlgrasp.data.grasp_dataset import GraspDataset
-    from hitlgrasp.engine.checkpoint import CheckpointError
-    from hitlgrasp.evaluation.grasp_eval import evaluate_grasps
-    from hitlgrasp.evaluation.metrics import KS
-    from hitlgrasp.models.grasp_detector.io import load_detector
-    from hitlgrasp.paths import DEFAULT_GRASP_WEIGHTS
-
-    checkpoint = checkpoint or DEFAULT_GRASP_WEIGHTS[mode]
-    try:
-        model = load_detector(checkpoint)
-        dataset = GraspDataset(data_root, split, model.config.width, model.config.height)
-    except CheckpointError as err:
-        fail(str(err))
-    except DatasetError as err:
-        fail([str(p) for p in err.problems])
-    if mode == "oracle" and not model.config.use_k:
-        fail(f"{checkpoint} is an End2End model (no k); use --mode end2end or a K-GPN checkpoint")
-    if flip_test is not None:
-        model.config.flip_test = flip_test
-    count = min(limit or len(dataset), len(dataset))
-    try:
-        metrics = evaluate_grasps(model, (dataset[i] for i in range(count)), mode, progress=True, total=count,
-                                  any_free=any_free)
-    except ValueError as err:
-        fail(str(err))
-    keys = [f"R@{k}" for k in KS] + [f"P@{k}" for k in KS]
-    scored = "any collision-free object" if any_free else "the target object"
-    flipped = ", test-time flip" if model.config.flip_test else ""
-    click.echo(f"{mode} on {data_root} {split}, scored on {scored}{flipped}: {int(metrics['images'])} images "
-               f"({int(metrics['skipped'])} without a collision-free object with grasps)")
-    click.echo("  ".join(f"{k} {metrics[k]:.1f}" for k in keys))
-    if json_out:
-        json_out.write_text(json.dumps({k: round(metrics[k], 2) for k in keys} |
-                                       {"images": int(metrics["images"]), "mode": mode, "split": split,
-                                        "any_free": any_free, "flip_test": model.config.flip_test,
-                                        "checkpoint": str(checkpoint)}, indent=1))
+    """Evaluate a registered model's checkpoint."""
 
 
 @main.command("demo")

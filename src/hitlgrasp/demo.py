@@ -7,30 +7,32 @@ from pathlib import Path
 import click
 from PIL import Image, ImageDraw
 
-from hitlgrasp.data.checker import DescriptionError, check_description
 from hitlgrasp.data.draw import draw_grasp, render_scene
 from hitlgrasp.data.grasp_dataset import GraspDataset
 from hitlgrasp.data.lvmrd import read_lvmrd
 from hitlgrasp.data.validate import validate_root
 from hitlgrasp.data.vmrd import image_path, list_image_ids, read_scene
+from hitlgrasp.language.checker import DescriptionError, check_description
 from hitlgrasp.paths import DEFAULT_GRASP_WEIGHTS, SAMPLES
+from hitlgrasp.registry import LoadedModel
 from hitlgrasp.structures.grasp import matches_any
 
 PREDICTED = (255, 0, 255)
 RELATION_TEXT = {"on": "on", "under": "under", "left": "left of", "right": "right of"}
 
 
-def load_default_kgpn():
+def load_default_kgpn() -> LoadedModel | None:
     """The committed K-GPN weights, or None when they have not been trained yet."""
     stem = DEFAULT_GRASP_WEIGHTS["oracle"]
     if not stem.with_suffix(".json").exists():
         return None
-    from hitlgrasp.models.grasp_detector.io import load_detector
+    from hitlgrasp.registry import load
 
-    return load_detector(stem)
+    return load(stem)
 
 
-def explain_scene(root: Path, image_id: str, out: Path, model, dataset: GraspDataset | None) -> None:
+def explain_scene(root: Path, image_id: str, out: Path, detector: LoadedModel | None,
+                  dataset: GraspDataset | None) -> None:
     scene = read_scene(root, image_id)
     lvmrd = read_lvmrd(root, image_id)
     with Image.open(image_path(root, image_id)) as image:
@@ -52,10 +54,11 @@ def explain_scene(root: Path, image_id: str, out: Path, model, dataset: GraspDat
                        f"{'true' if result.true else 'false'} here, subject {free}")
         except DescriptionError as err:
             click.echo(f"  a person types '{human[0].text}': not understood ({err})")
-    if model is not None and dataset is not None:
+    if detector is not None and dataset is not None:
         sample = dataset[dataset.ids.index(image_id)]
         pos = [int(i) for i in sample.object_index].index(said.subject)
-        top = model.predict(sample.image[None], [sample.object_boxes[pos]], top=1)[0]
+        top = detector.model.predict(sample.image[None], [sample.object_boxes[pos]], top=1,
+                                     flip_test=detector.config.eval.flip_test)[0]
         if top:
             best = top[0]
             truths = scene.grasps_of(said.subject)
@@ -76,12 +79,13 @@ def run_demo(out: Path) -> None:
         report = validate_root(SAMPLES / domain)
         status = "valid" if report.ok else f"INVALID ({len(report.problems)} problems)"
         click.echo(f"sample {domain}: {report.summary()} - {status}")
-    model = load_default_kgpn()
+    detector = load_default_kgpn()
     root = SAMPLES / "sim"
-    dataset = GraspDataset(root, None, model.config.width, model.config.height) if model else None
-    if model is None:
+    size = detector.config.model if detector else None
+    dataset = GraspDataset(root, None, size.width, size.height) if size else None
+    if detector is None:
         click.echo("no trained grasp weights in weights/ yet: showing labels and language only")
     for image_id in list_image_ids(root)[:3]:
-        explain_scene(root, image_id, out, model, dataset)
+        explain_scene(root, image_id, out, detector, dataset)
     click.echo(f"labels drawn in colour per object (grasps green = surface, red = covered); "
                f"the detector's grasp in magenta. Pictures in {out}/")

@@ -12,7 +12,7 @@ from hitlgrasp.engine.checkpoint import CheckpointError, load_checkpoint, read_i
 from hitlgrasp.engine.trainer import Trainer, epoch_order, learning_rate
 from hitlgrasp.models.grasp_detector import GraspDetector
 from hitlgrasp.models.grasp_detector.training import GraspTask
-from tiny import SAMPLE_SIM, tiny_config, tiny_settings
+from tiny import SAMPLE_SIM, tiny_config, tiny_run, tiny_settings
 
 
 @pytest.fixture(scope="module")
@@ -22,8 +22,7 @@ def data():
 
 
 def train(data, out: Path, **settings):
-    cfg = tiny_config(validation_images=2)
-    return Trainer(GraspTask(cfg, data), data, out, tiny_settings(**settings), progress=False).fit()
+    return Trainer(GraspTask(tiny_run(train=settings), data), data, out, progress=False).fit()
 
 
 def test_checkpoints_written_and_resumed(data, tmp_path: Path):

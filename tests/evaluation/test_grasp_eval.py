@@ -30,7 +30,7 @@ class Replay:
     def eval(self):
         return self
 
-    def predict(self, images, ks, top=10):
+    def predict(self, images, ks, top=10, flip_test=False):
         out = []
         for k in ks:
             grasps = self.by_k[tuple(k.tolist())] if self.perfect else [Grasp(1, 1, 0, 3, 3)]

@@ -12,7 +12,7 @@ def test_recall_and_precision_by_hand():
     # image 1: correct at rank 2; image 2: never correct; image 3: correct at ranks 1 and 3
     predictions = [[BAD, GOOD, BAD], [BAD, BAD, BAD], [GOOD, BAD, GOOD]]
     truths = [[TRUTH], [TRUTH], [TRUTH]]
-    m = recall_precision(predictions, truths, ks=(1, 3))
+    m = recall_precision(predictions, truths, cutoffs=(1, 3))
     assert m["R@1"] == pytest.approx(100 / 3)
     assert m["R@3"] == pytest.approx(200 / 3)
     assert m["P@1"] == pytest.approx(100 / 3)

@@ -1,1 +1,1 @@
-"""Dataset files (VMRD, L-VMRD), the description grammar and its checker."""
+"""Dataset files (VMRD, L-VMRD), scene records and the per-task views of them."""

@@ -11,15 +11,17 @@ import random
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from hitlgrasp.data.grammar import human_phrasing, robot_phrasings
 from hitlgrasp.data.scene_graph import (
     SceneGraph,
     build_scene_graph,
     collision_free_objects,
     grasp_surface,
 )
+from hitlgrasp.files import atomic_write_text
+from hitlgrasp.language.grammar import human_phrasing, robot_phrasings
 from hitlgrasp.structures.scene import Scene
 
+LVMRD = "LVMRD"
 SCHEMA_VERSION = 1
 HUMAN_PHRASINGS_PER_FACT = 2
 
@@ -115,13 +117,15 @@ def build_lvmrd(scene: Scene, seed: int = 0) -> LvmrdAnnotation:
     )
 
 
+def lvmrd_path(root: Path, image_id: str) -> Path:
+    """Where the L-VMRD record of one image lives in a root."""
+    return Path(root) / LVMRD / f"{image_id}.json"
+
+
 def write_lvmrd(annotation: LvmrdAnnotation, root: Path) -> Path:
-    path = Path(root) / "LVMRD" / f"{annotation.image_id}.json"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(annotation.to_json(), indent=1))
-    return path
+    """Written atomically: the generator takes the file's presence to mean the scene is complete."""
+    return atomic_write_text(lvmrd_path(root, annotation.image_id), json.dumps(annotation.to_json(), indent=1))
 
 
 def read_lvmrd(root: Path, image_id: str) -> LvmrdAnnotation:
-    path = Path(root) / "LVMRD" / f"{image_id}.json"
-    return LvmrdAnnotation.from_json(json.loads(path.read_text()))
+    return LvmrdAnnotation.from_json(json.loads(lvmrd_path(root, image_id).read_text()))

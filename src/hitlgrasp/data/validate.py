@@ -8,7 +8,7 @@ from pathlib import Path
 
 from PIL import Image
 
-from hitlgrasp.data.lvmrd import LvmrdAnnotation
+from hitlgrasp.data.lvmrd import LvmrdAnnotation, lvmrd_path
 from hitlgrasp.data.scene_graph import RELATIONS
 from hitlgrasp.data.vmrd import (
     ANNOTATIONS,
@@ -124,7 +124,7 @@ def validate_root(root: Path) -> ValidationReport:
         report.objects += len(scene.objects)
         report.grasps += len(scene.grasps)
         report.problems.extend(check_scene(root, scene))
-        lvmrd = root / "LVMRD" / f"{image_id}.json"
+        lvmrd = lvmrd_path(root, image_id)
         if lvmrd.exists():
             problems, count = check_lvmrd(lvmrd, scene)
             report.problems.extend(problems)

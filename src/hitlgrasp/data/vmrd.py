@@ -1,4 +1,4 @@
-"""Reader and writer for the VMRD folder layout (see FACTS.md).
+"""Reader and writer for the VMRD folder layout (see docs/facts.md).
 
 XML boxes are 1-based pixel coordinates; in memory they are 0-based
 (x1, y1, x2, y2). Conversion happens here and nowhere else.

@@ -3,23 +3,16 @@
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 import torch
 from safetensors.torch import load_file, save_file
 from torch import nn
 
+from hitlgrasp.engine.checkpoint_info import CheckpointError, paths, read_info
+from hitlgrasp.files import atomic_write, atomic_write_text
 
-class CheckpointError(Exception):
-    """A checkpoint that is missing, incomplete or of another model."""
-
-
-def paths(stem: Path) -> tuple[Path, Path]:
-    stem = Path(stem)
-    if stem.suffix in (".safetensors", ".json"):
-        stem = stem.with_suffix("")
-    return stem.with_suffix(".safetensors"), stem.with_suffix(".json")
+__all__ = ["CheckpointError", "load_checkpoint", "paths", "read_info", "save_checkpoint"]
 
 
 def _optimizer_tensors(optimizer: torch.optim.Optimizer) -> tuple[dict[str, torch.Tensor], dict]:
@@ -39,7 +32,6 @@ def save_checkpoint(stem: Path, model: nn.Module, info: dict, optimizer: torch.o
     """Write ``stem.safetensors`` and ``stem.json`` atomically (a crash never leaves half a file).
     ``averaged`` (the weight average of a training run) is kept beside the weights, for a resume."""
     weights, meta = paths(stem)
-    weights.parent.mkdir(parents=True, exist_ok=True)
     tensors = {f"model.{k}": v.detach().contiguous() for k, v in model.state_dict().items()}
     if averaged is not None:
         tensors.update({f"average.{k}": v.detach().contiguous() for k, v in averaged.state_dict().items()})
@@ -51,22 +43,9 @@ def save_checkpoint(stem: Path, model: nn.Module, info: dict, optimizer: torch.o
     if generator is not None:  # a training checkpoint: keep every random stream, so a resume is exact
         tensors["rng.generator"] = generator.get_state()
         tensors["rng.torch"] = torch.get_rng_state()
-    tmp_w, tmp_m = weights.with_name(weights.name + ".part"), meta.with_name(meta.name + ".part")
-    save_file(tensors, str(tmp_w))
-    tmp_m.write_text(json.dumps(info, indent=1))
-    os.replace(tmp_w, weights)
-    os.replace(tmp_m, meta)
+    atomic_write(weights, lambda tmp: save_file(tensors, str(tmp)))
+    atomic_write_text(meta, json.dumps(info, indent=1))
     return weights
-
-
-def read_info(stem: Path) -> dict:
-    _, meta = paths(stem)
-    if not meta.exists():
-        raise CheckpointError(f"checkpoint config not found: {meta}")
-    try:
-        return json.loads(meta.read_text())
-    except json.JSONDecodeError as err:
-        raise CheckpointError(f"checkpoint config {meta} is not valid JSON ({err})") from None
 
 
 def load_checkpoint(stem: Path, model: nn.Module, optimizer: torch.optim.Optimizer | None = None,

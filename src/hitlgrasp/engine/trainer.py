@@ -1,16 +1,18 @@
 """One training loop for every model: seeded, resumable, with progress, validation and torchrun DDP.
 
 A model plugs in through a :class:`TrainingTask`; checkpoints go to ``OUT/last``
-(resumed automatically) and ``OUT/best`` (highest validation metric).
+(resumed automatically) and ``OUT/best`` (the best validation metric, higher or lower
+as the task says).
 """
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any, Literal
 
 import torch
 from torch import Tensor, nn
@@ -18,46 +20,56 @@ from torch.nn.parallel import DistributedDataParallel
 from torch.optim.swa_utils import AveragedModel, get_ema_multi_avg_fn
 from tqdm import tqdm
 
-from hitlgrasp.configuration import dataclass_from_json
+from hitlgrasp.config import RunConfig
 from hitlgrasp.engine import distributed
-from hitlgrasp.engine.checkpoint import load_checkpoint, paths, save_checkpoint
+from hitlgrasp.engine.checkpoint import CheckpointError, load_checkpoint, paths, read_info, save_checkpoint
+from hitlgrasp.engine.settings import TrainSettings
 
 
 @dataclass
-class TrainSettings:
-    epochs: int = 8
-    batch_size: int = 4
-    lr: float = 1e-3
-    weight_decay: float = 1e-4
-    warmup_steps: int = 100
-    seed: int = 0
-    grad_clip: float = 10.0
-    max_minutes: float | None = None  # stop (and checkpoint) once this much training time is spent
-    checkpoint_minutes: float = 5.0
-    limit_batches: int | None = None  # per epoch, for smoke runs
-    # validate and keep as "best" an exponential moving average of the weights (None: the weights themselves)
-    average_decay: float | None = None
+class ParameterGroup:
+    """Parameters trained at ``lr_scale`` times the schedule's rate (a pretrained encoder at 0.1, say)."""
 
-    @classmethod
-    def from_json(cls, data: dict) -> TrainSettings:
-        return dataclass_from_json(cls, data, "training settings")
+    name: str
+    params: list[nn.Parameter]
+    lr_scale: float = 1.0
+    weight_decay: float | None = None  # None: the settings' weight decay
 
 
-class TrainingTask(Protocol):
+class TrainingTask(ABC):
+    """What the engine needs of a model family: build it, a loss per batch, and a validation."""
+
     name: str
     metric: str
+    metric_mode: Literal["max", "min"] = "max"  # "min" keeps the checkpoint with the lowest metric (a loss)
 
+    def __init__(self, config: RunConfig):
+        self.config = config
+
+    @property
+    def settings(self) -> TrainSettings:
+        return self.config.train  # type: ignore[return-value]
+
+    @abstractmethod
     def build_model(self) -> nn.Module: ...
 
-    def model_config(self) -> dict: ...
-
+    @abstractmethod
     def batch_loss(self, model: nn.Module, batch: list[Any], generator: torch.Generator) -> dict[str, Tensor]: ...
 
+    @abstractmethod
     def validate(self, model: nn.Module) -> dict[str, float]: ...
+
+    def parameter_groups(self, model: nn.Module) -> list[ParameterGroup]:
+        """One group at the full rate; override to train parts at their own rates."""
+        return [ParameterGroup("all", [p for p in model.parameters() if p.requires_grad])]
+
+    def better(self, value: float, best: float | None) -> bool:
+        return best is None or (value > best if self.metric_mode == "max" else value < best)
 
 
 def learning_rate(settings: TrainSettings, step: int, total: int, elapsed_s: float = 0.0) -> float:
-    """Linear warm-up, then cosine decay to a tenth, finishing at the last step or at the time budget."""
+    """Linear warm-up, then cosine decay to a tenth, finishing at the last step or at the time budget;
+    each parameter group trains at this rate times its own ``lr_scale``."""
     if step < settings.warmup_steps:
         return settings.lr * (step + 1) / settings.warmup_steps
     progress = (step - settings.warmup_steps) / max(1, total - settings.warmup_steps)
@@ -78,6 +90,20 @@ def epoch_order(size: int, seed: int, epoch: int, world: int, rank: int, batch_s
     return [mine[i:i + batch_size] for i in range(0, len(mine), batch_size)]
 
 
+def build_optimizer(task: TrainingTask, model: nn.Module) -> torch.optim.AdamW:
+    """AdamW over the task's parameter groups; each group remembers its name and rate scale."""
+    s = task.settings
+    groups = [{"params": g.params, "name": g.name, "lr_scale": g.lr_scale, "lr": s.lr * g.lr_scale,
+               "weight_decay": s.weight_decay if g.weight_decay is None else g.weight_decay}
+              for g in task.parameter_groups(model) if g.params]
+    return torch.optim.AdamW(groups, lr=s.lr, weight_decay=s.weight_decay)
+
+
+def set_learning_rate(optimizer: torch.optim.Optimizer, rate: float) -> None:
+    for group in optimizer.param_groups:
+        group["lr"] = rate * group.get("lr_scale", 1.0)
+
+
 @dataclass
 class Progress:
     """Where training stands; saved with every checkpoint so that a resumed run continues exactly."""
@@ -91,22 +117,25 @@ class Progress:
 
 
 class Trainer:
-    def __init__(self, task: TrainingTask, train_set: Any, out: Path, settings: TrainSettings,
-                 progress: bool = True):
-        self.task, self.train_set, self.out, self.settings = task, train_set, Path(out), settings
+    def __init__(self, task: TrainingTask, train_set: Any, out: Path, progress: bool = True):
+        self.task, self.train_set, self.out, self.settings = task, train_set, Path(out), task.settings
         self.progress = progress
 
     def _info(self, state: Progress) -> dict:
-        return {"task": self.task.name, "model_config": self.task.model_config(), "train": asdict(self.settings),
+        return {"task": self.task.name, "config": self.task.config.to_json(),
                 "processes": distributed.world_size(), "epoch": state.epoch, "step_in_epoch": state.step_in_epoch,
                 "global_step": state.global_step, "train_seconds": state.seconds, "best_metric": state.best,
-                "metric": self.task.metric, "history": state.history}
+                "metric": self.task.metric, "metric_mode": self.task.metric_mode, "history": state.history}
 
     def _resume(self, model: nn.Module, optimizer: torch.optim.Optimizer, generator: torch.Generator | None,
                 averaged: AveragedModel | None) -> Progress:
         last = self.out / "last"
         if not paths(last)[1].exists():
             return Progress()
+        held = read_info(last)
+        if not isinstance(held, dict) or held.get("task") != self.task.name:
+            raise CheckpointError(f"{last} is not a {self.task.name} training checkpoint; "
+                                  f"use another --out or remove it")
         info = load_checkpoint(last, model, optimizer, generator, averaged)
         if distributed.is_main() and self.progress:
             print(f"resuming {self.task.name} from {last} at epoch {info['epoch'] + 1}, step {info['step_in_epoch']}")
@@ -115,18 +144,22 @@ class Trainer:
 
     def _validate_and_save(self, model: nn.Module, optimizer: torch.optim.Optimizer, generator: torch.Generator,
                            averaged: AveragedModel | None, state: Progress, loss: float) -> None:
-        """Validate (after every epoch, and when the time budget stops training) and save last and best;
-        with weight averaging on, the average is what is validated and kept as best."""
+        """Validate and save last and best; with weight averaging on, the average is what is validated and
+        kept as best."""
         kept = averaged.module if averaged is not None else model
+        was_training = kept.training
         kept.eval()
         metrics = self.task.validate(kept)
+        kept.train(was_training)
         value = metrics.get(self.task.metric)
         state.history.append({"epoch": state.epoch, "step_in_epoch": state.step_in_epoch,
-                              "train_seconds": round(state.seconds, 1), "loss": loss, **metrics})
+                              "global_step": state.global_step, "train_seconds": round(state.seconds, 1),
+                              "loss": loss, **metrics})
         if self.progress:
-            shown = ", ".join(f"{k} {v:.1f}" for k, v in metrics.items())
-            print(f"{self.task.name} epoch {state.epoch}: loss {loss:.3f}; {shown} ({state.seconds / 60:.1f} min)")
-        improved = value is not None and (state.best is None or value > state.best)
+            shown = ", ".join(f"{k} {v:.3g}" for k, v in metrics.items())
+            print(f"{self.task.name} epoch {state.epoch}, step {state.global_step}: loss {loss:.3f}; {shown} "
+                  f"({state.seconds / 60:.1f} min)")
+        improved = value is not None and self.task.better(value, state.best)
         if improved:
             state.best = value
         save_checkpoint(self.out / "last", model, self._info(state), optimizer, generator, averaged)
@@ -139,7 +172,7 @@ class Trainer:
         s = self.settings
         torch.manual_seed(s.seed)
         model = self.task.build_model()
-        optimizer = torch.optim.AdamW(model.parameters(), lr=s.lr, weight_decay=s.weight_decay)
+        optimizer = build_optimizer(self.task, model)
         generator = torch.Generator().manual_seed(s.seed * 7919 + rank)
         averaged = (AveragedModel(model, multi_avg_fn=get_ema_multi_avg_fn(s.average_decay), use_buffers=True)
                     if s.average_decay else None)
@@ -156,6 +189,13 @@ class Trainer:
         def elapsed() -> float:
             return seconds_before + time.monotonic() - start
 
+        def validate_now() -> None:
+            nonlocal last_save
+            if distributed.is_main():
+                self._validate_and_save(model, optimizer, generator, averaged, state, shown_loss)
+                last_save = time.monotonic()
+            distributed.barrier()
+
         while state.epoch < s.epochs and not stopped:
             model.train()
             batches = epoch_order(len(self.train_set), s.seed, state.epoch, world, rank, s.batch_size)
@@ -164,8 +204,7 @@ class Trainer:
                        desc=f"{self.task.name} epoch {state.epoch + 1}/{s.epochs}",
                        disable=not (self.progress and distributed.is_main()), leave=False)
             for indices in batches[state.step_in_epoch:]:
-                for group in optimizer.param_groups:
-                    group["lr"] = learning_rate(s, state.global_step, total, state.seconds)
+                set_learning_rate(optimizer, learning_rate(s, state.global_step, total, state.seconds))
                 losses = self.task.batch_loss(wrapped, [self.train_set[i] for i in indices], generator)
                 loss = sum(losses.values())
                 shown_loss = float(loss.detach())
@@ -181,19 +220,18 @@ class Trainer:
                 bar.set_postfix(loss=f"{shown_loss:.3f}")
                 state.seconds = distributed.max_across(elapsed())
                 stopped = s.max_minutes is not None and state.seconds >= s.max_minutes * 60
-                if distributed.is_main() and (stopped or time.monotonic() - last_save >= s.checkpoint_minutes * 60):
+                if stopped or state.step_in_epoch >= len(batches):
+                    break  # the epoch's (or the budget's) own validation follows
+                if s.validate_every_steps and state.global_step % s.validate_every_steps == 0:
+                    validate_now()
+                elif distributed.is_main() and time.monotonic() - last_save >= s.checkpoint_minutes * 60:
                     save_checkpoint(self.out / "last", model, self._info(state), optimizer, generator, averaged)
                     last_save = time.monotonic()
-                if stopped:
-                    break
             bar.close()
             if state.step_in_epoch >= len(batches):
                 state.epoch, state.step_in_epoch = state.epoch + 1, 0
             state.seconds = distributed.max_across(elapsed())
-            if distributed.is_main():
-                self._validate_and_save(model, optimizer, generator, averaged, state, shown_loss)
-                last_save = time.monotonic()
-            distributed.barrier()
+            validate_now()
         distributed.barrier()
         distributed.teardown()
         state.seconds = elapsed()

@@ -1,19 +1,32 @@
-"""R@k / P@k of the grasp detector in oracle (ground-truth k) or end2end (no k) mode."""
+"""R@n / P@n of the grasp detector in oracle (ground-truth k) or end2end (no k) mode."""
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import Any, Protocol
 
 import torch
 from tqdm import tqdm
 
 from hitlgrasp.data.grasp_dataset import GraspSample
 from hitlgrasp.evaluation.metrics import recall_precision
-from hitlgrasp.models.grasp_detector import GraspDetector
 from hitlgrasp.structures.grasp import Grasp
 
 MODES = ("oracle", "end2end")
+
+
+class RankedGrasp(Protocol):
+    grasp: Grasp
+
+
+class GraspPredictor(Protocol):
+    """What scoring needs of a grasp detector (K-GPN or End2End): ranked grasps per image."""
+
+    def eval(self) -> Any: ...
+
+    def predict(self, images: torch.Tensor, k_boxes: list[torch.Tensor | None] | None = None, top: int | None = None,
+                flip_test: bool = False) -> Sequence[Sequence[RankedGrasp]]: ...
 
 
 @dataclass
@@ -26,7 +39,7 @@ class GraspQuery:
 
 def oracle_target(sample: GraspSample) -> int | None:
     """Position (in sample.object_*) of the lowest-index collision-free object that has grasps."""
-    free = [p for p in sample.positions_with_grasps() if sample.collision_free[p]]
+    free = sample.free_positions_with_grasps()
     return min(free, key=lambda p: int(sample.object_index[p])) if free else None
 
 
@@ -40,7 +53,7 @@ def make_query(sample: GraspSample, mode: str, any_free: bool = False) -> GraspQ
     if any_free:
         if mode != "end2end":
             raise ValueError("any_free applies to end2end only: oracle must hit the object it is given")
-        free = {int(i) for i, f in zip(sample.object_index, sample.collision_free) if f}
+        free = {int(sample.object_index[p]) for p in sample.free_positions_with_grasps()}
         truths = [g for g, o in zip(sample.grasps, objects) if o in free]
         return GraspQuery(None, truths) if truths else None
     pos = oracle_target(sample)
@@ -51,8 +64,9 @@ def make_query(sample: GraspSample, mode: str, any_free: bool = False) -> GraspQ
     return GraspQuery(k, [g for g, o in zip(sample.grasps, objects) if o == index])
 
 
-def evaluate_grasps(model: GraspDetector, samples: Iterable[GraspSample], mode: str, batch_size: int = 8,
-                    progress: bool = False, total: int | None = None, any_free: bool = False) -> dict[str, float]:
+def evaluate_grasps(model: GraspPredictor, samples: Iterable[GraspSample], mode: str, batch_size: int = 8,
+                    progress: bool = False, total: int | None = None, any_free: bool = False,
+                    flip_test: bool = False) -> dict[str, float]:
     """Percentages R@1..10 and P@1..10, plus ``images`` scored and ``skipped`` (no valid target)."""
     model.eval()
     predictions, truths, skipped, batch = [], [], 0, []
@@ -60,7 +74,7 @@ def evaluate_grasps(model: GraspDetector, samples: Iterable[GraspSample], mode: 
     def flush() -> None:
         images = torch.stack([s.image for s, _ in batch])
         ks = [q.k for _, q in batch] if mode == "oracle" else None
-        for ranked, (_, query) in zip(model.predict(images, ks, top=10), batch):
+        for ranked, (_, query) in zip(model.predict(images, ks, top=10, flip_test=flip_test), batch):
             predictions.append([p.grasp for p in ranked])
             truths.append(query.truths)
         batch.clear()
@@ -89,7 +103,8 @@ def centre_in_box(grasp: Grasp, box: list[float], margin: float = K_BOX_MARGIN) 
     return box[0] - margin <= grasp.x <= box[2] + margin and box[1] - margin <= grasp.y <= box[3] + margin
 
 
-def k_following(model: GraspDetector, samples: Iterable[GraspSample], top: int = 3) -> tuple[int, int]:
+def k_following(model: GraspPredictor, samples: Iterable[GraspSample], top: int = 3,
+                flip_test: bool = False) -> tuple[int, int]:
     """(followed, tried): for scenes with two or more collision-free objects, each of the first two is
     given as k in turn, and a query is followed when all ``top`` grasps lie in its box. Shows that
     K-GPN obeys the grounded object rather than picking its own favourite."""
@@ -101,7 +116,7 @@ def k_following(model: GraspDetector, samples: Iterable[GraspSample], top: int =
             continue
         for pos in free[:2]:
             box = sample.object_boxes[pos].tolist()
-            ranked = model.predict(sample.image[None], [sample.object_boxes[pos]], top=top)[0]
+            ranked = model.predict(sample.image[None], [sample.object_boxes[pos]], top=top, flip_test=flip_test)[0]
             tried += 1
             followed += bool(ranked) and all(centre_in_box(p.grasp, box) for p in ranked)
     return followed, tried

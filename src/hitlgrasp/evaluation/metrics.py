@@ -1,4 +1,7 @@
-"""R@k, P@k (FACTS.md, paper Appendix "Metric Details") and grounding accuracy at IoU 0.5."""
+"""R@n, P@n (docs/facts.md, paper Appendix "Metric Details") and grounding accuracy at IoU 0.5.
+
+``n`` is a rank cut-off (the paper writes R@k); ``k`` in this package always means the grounded box.
+"""
 
 from __future__ import annotations
 
@@ -6,33 +9,33 @@ from collections.abc import Sequence
 
 from hitlgrasp.structures.grasp import Grasp, matches_any
 
-KS = (1, 3, 5, 10)
+CUTOFFS = (1, 3, 5, 10)
 
 
-def correctness(ranked: Sequence[Grasp], truths: Sequence[Grasp], k: int) -> list[bool]:
-    """For each of the top-k predictions: does it match some ground-truth grasp?"""
-    return [matches_any(g, list(truths)) for g in list(ranked)[:k]]
+def correctness(ranked: Sequence[Grasp], truths: Sequence[Grasp], n: int) -> list[bool]:
+    """For each of the top-n predictions: does it match some ground-truth grasp?"""
+    return [matches_any(g, list(truths)) for g in list(ranked)[:n]]
 
 
 def recall_precision(predictions: Sequence[Sequence[Grasp]], truths: Sequence[Sequence[Grasp]],
-                     ks: Sequence[int] = KS) -> dict[str, float]:
-    """Percentages keyed ``R@k`` and ``P@k``.
+                     cutoffs: Sequence[int] = CUTOFFS) -> dict[str, float]:
+    """Percentages keyed ``R@n`` and ``P@n``.
 
-    R@k: share of images where at least one of the top-k grasps is correct.
-    P@k: correct grasps among the top k, divided by k (a missing prediction counts as wrong),
+    R@n: share of images where at least one of the top-n grasps is correct.
+    P@n: correct grasps among the top n, divided by n (a missing prediction counts as wrong),
     averaged over images.
     """
     if len(predictions) != len(truths):
         raise ValueError("one prediction list per image is needed")
     if not predictions:
         raise ValueError("no images to score")
-    top = max(ks)
+    top = max(cutoffs)
     hits = [correctness(p, t, top) for p, t in zip(predictions, truths)]
     result: dict[str, float] = {}
-    for k in ks:
-        result[f"R@{k}"] = 100.0 * sum(any(h[:k]) for h in hits) / len(hits)
-    for k in ks:
-        result[f"P@{k}"] = 100.0 * sum(sum(h[:k]) / k for h in hits) / len(hits)
+    for n in cutoffs:
+        result[f"R@{n}"] = 100.0 * sum(any(h[:n]) for h in hits) / len(hits)
+    for n in cutoffs:
+        result[f"P@{n}"] = 100.0 * sum(sum(h[:n]) / n for h in hits) / len(hits)
     return result
 
 

@@ -1,6 +1,6 @@
 """Grasp rectangles: the one place where the angle convention lives.
 
-Convention (see FACTS.md): pixel coordinates with image y pointing down; a grasp
+Convention (see docs/facts.md): pixel coordinates with image y pointing down; a grasp
 is (x, y, theta, w, h) with (x, y) the centre, ``w`` the gripper opening (the
 length of edge p0->p1), ``h`` the jaw size (edge p1->p2) and ``theta`` the angle
 of edge p0->p1 in degrees, counter-clockwise from the image x axis (so the
@@ -95,6 +95,14 @@ class Grasp:
         p2 = p1 + across * self.h
         p3 = p0 + across * self.h
         return np.stack([p0, p1, p2, p3])
+
+    def scaled(self, sx: float, sy: float) -> Grasp:
+        """The same rectangle in an image resized by (sx, sy); a non-uniform scale turns it."""
+        return Grasp.from_corners(self.corners() * np.array([sx, sy]))
+
+    def mirrored(self, width: float) -> Grasp:
+        """The same rectangle in the horizontally mirrored image of ``width`` pixels (the angle changes sign)."""
+        return Grasp(width - self.x, self.y, -self.theta, self.w, self.h)
 
     def axis_aligned_box(self) -> tuple[float, float, float, float]:
         """The box MultiGrasp regresses: [cx - w/2, cy - h/2, cx + w/2, cy + h/2]; the class gives the rotation."""

@@ -2,8 +2,9 @@ import pytest
 import torch
 
 from hitlgrasp.data.grasp_dataset import GraspDataset
+from hitlgrasp.data.transforms import flip_boxes
 from hitlgrasp.models.grasp_detector import GraspDetector
-from hitlgrasp.models.grasp_detector.roi_head import MIRRORED_CLASS, mirror_boxes, mirror_k
+from hitlgrasp.models.grasp_detector.roi_head import MIRRORED_CLASS, mirror_k
 from hitlgrasp.structures.grasp import NUM_ANGLE_CLASSES, angle_difference, angle_from_class
 from tiny import SAMPLE_SIM, tiny_config
 
@@ -15,10 +16,10 @@ def test_mirrored_class_is_the_negative_angle_and_its_own_inverse():
     assert torch.equal(MIRRORED_CLASS[MIRRORED_CLASS], torch.arange(NUM_ANGLE_CLASSES))
 
 
-def test_mirror_boxes_swaps_sides_and_round_trips():
+def test_flip_boxes_swaps_sides_and_round_trips():
     boxes = torch.tensor([[0.0, 5.0, 10.0, 20.0]])
-    assert mirror_boxes(boxes, 100).tolist() == [[90.0, 5.0, 100.0, 20.0]]
-    assert torch.equal(mirror_boxes(mirror_boxes(boxes, 100), 100), boxes)
+    assert flip_boxes(boxes, 100).tolist() == [[90.0, 5.0, 100.0, 20.0]]
+    assert torch.equal(flip_boxes(flip_boxes(boxes, 100), 100), boxes)
 
 
 @pytest.fixture(scope="module")
@@ -44,11 +45,11 @@ def test_flip_averaged_outputs_are_the_same_from_either_view(setup):
     proposals = torch.tensor([[10.0, 10.0, 30.0, 22.0], [40.0, 30.0, 60.0, 50.0], [5.0, 40.0, 25.0, 70.0]])
     k = sample.object_boxes[0]
     a = _head_outputs(model, sample.image[None], proposals, k, width)
-    mirrored_k = mirror_boxes(k[None], width)[0]
-    b = _head_outputs(model, sample.image[None].flip(3), mirror_boxes(proposals, width), mirrored_k, width)
+    mirrored_k = flip_boxes(k[None], width)[0]
+    b = _head_outputs(model, sample.image[None].flip(3), flip_boxes(proposals, width), mirrored_k, width)
     assert torch.allclose(a["score"], b["score"], atol=1e-5)
     assert torch.allclose(a["grasp_conf"], b["grasp_conf"], atol=1e-5)
-    assert torch.allclose(a["boxes"], mirror_boxes(b["boxes"], width), atol=1e-3)
+    assert torch.allclose(a["boxes"], flip_boxes(b["boxes"], width), atol=1e-3)
     assert torch.allclose(a["angle_prob"], b["angle_prob"], atol=1e-5)
     assert torch.equal(a["classes"], MIRRORED_CLASS[b["classes"]])
 
@@ -57,11 +58,7 @@ def test_flip_test_changes_the_scores_and_keeps_them_ranked(setup):
     model, sample = setup
     k = [sample.object_boxes[0]]
     plain = model.predict(sample.image[None], k, top=5)[0]
-    model.config.flip_test = True
-    try:
-        flipped = model.predict(sample.image[None], k, top=5)[0]
-    finally:
-        model.config.flip_test = False
+    flipped = model.predict(sample.image[None], k, top=5, flip_test=True)[0]
     assert 0 < len(flipped) <= 5
     assert [p.score for p in flipped] == sorted((p.score for p in flipped), reverse=True)
     assert [p.score for p in flipped] != [p.score for p in plain]

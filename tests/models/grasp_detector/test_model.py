@@ -1,11 +1,13 @@
+import json
+
 import pytest
 import torch
 
 from hitlgrasp.data.grasp_dataset import GraspDataset
 from hitlgrasp.evaluation.grasp_eval import k_following
 from hitlgrasp.models.grasp_detector import GraspDetector, GraspDetectorConfig
-from hitlgrasp.models.grasp_detector.io import load_detector
 from hitlgrasp.paths import DEFAULT_GRASP_WEIGHTS
+from hitlgrasp.registry import load_model
 from tiny import SAMPLE_SIM, tiny_config
 
 
@@ -50,16 +52,16 @@ def test_k_is_wired_into_the_proposals(samples):
 
 def test_config_json_round_trip_and_unknown_key():
     cfg = tiny_config()
-    assert GraspDetectorConfig.from_json(cfg.to_json()) == cfg
-    with pytest.raises(ValueError, match="unknown"):
-        GraspDetectorConfig.from_json({"colour": 1})
+    assert GraspDetectorConfig.model_validate_json(json.dumps(cfg.to_json())) == cfg
+    with pytest.raises(ValueError, match="colour"):
+        GraspDetectorConfig.model_validate_json('{"colour": 1}')
 
 
 @pytest.mark.skipif(not DEFAULT_GRASP_WEIGHTS["oracle"].with_suffix(".json").exists(),
                     reason="no committed K-GPN weights yet")
 def test_committed_kgpn_follows_k_between_objects():
     """Changing k moves the top grasps to the other object (the trained, committed model)."""
-    model = load_detector(DEFAULT_GRASP_WEIGHTS["oracle"])
+    model = load_model(DEFAULT_GRASP_WEIGHTS["oracle"])
     data = GraspDataset(SAMPLE_SIM, None, model.config.width, model.config.height)
     followed, tried = k_following(model, (data[i] for i in range(len(data))))
     assert tried >= 4

@@ -2,11 +2,12 @@ import pytest
 import torch
 
 from hitlgrasp.data.grasp_dataset import GraspDataset
-from hitlgrasp.models.grasp_detector import GraspDetector, GraspDetectorConfig
+from hitlgrasp.models.grasp_detector import GraspDetector
+from hitlgrasp.models.grasp_detector.config import GraspDetectorConfig, GraspTrainSettings
 from hitlgrasp.models.grasp_detector.object_context import ObjectContext, position_in_box
 from hitlgrasp.models.grasp_detector.training import GraspTask, choose_k, with_k
 from hitlgrasp.structures.scene import CLASSES
-from tiny import SAMPLE_SIM, tiny_config, tiny_kgpn_step
+from tiny import SAMPLE_SIM, tiny_config, tiny_kgpn_step, tiny_run
 
 
 def test_position_in_box_is_in_k_frame():
@@ -51,8 +52,8 @@ def test_context_layers_below_one_is_refused():
 
 def test_object_class_loss_trains_a_classifier_on_k_embedding():
     torch.manual_seed(0)
-    cfg = tiny_config(object_context=8, object_class_loss=0.5)
-    samples = [GraspDataset(SAMPLE_SIM, None, cfg.width, cfg.height)[i] for i in range(2)]
+    cfg = tiny_run(model=dict(object_context=8, object_class_loss=0.5))
+    samples = [GraspDataset(SAMPLE_SIM, None, cfg.model.width, cfg.model.height)[i] for i in range(2)]
     task = GraspTask(cfg, None)
     model = task.build_model()
     losses = task.batch_loss(model, samples, torch.Generator().manual_seed(0))
@@ -95,4 +96,4 @@ def test_train_k_any_also_draws_objects_that_are_not_free():
 
 def test_train_k_rejects_unknown_policy():
     with pytest.raises(ValueError, match="train_k"):
-        GraspDetectorConfig(train_k="random")
+        GraspTrainSettings(train_k="random")

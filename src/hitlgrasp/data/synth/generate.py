@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import multiprocessing
-import os
 import random
 import tempfile
 from dataclasses import dataclass
@@ -14,13 +13,14 @@ import numpy as np
 from PIL import Image
 from tqdm import tqdm
 
-from hitlgrasp.data.lvmrd import LvmrdAnnotation, build_lvmrd
+from hitlgrasp.data.lvmrd import build_lvmrd, lvmrd_path, write_lvmrd
 from hitlgrasp.data.splits import make_splits, write_splits
 from hitlgrasp.data.synth import physics
 from hitlgrasp.data.synth.annotate import annotate
 from hitlgrasp.data.synth.domains import DOMAINS
 from hitlgrasp.data.synth.scene_builder import simulate_scene
 from hitlgrasp.data.vmrd import IMAGES, write_scene
+from hitlgrasp.files import atomic_write, atomic_write_text
 
 DEPTH, SEGMENTATION, META = "Depth", "Segmentation", "Meta"
 JPEG_QUALITY = 92
@@ -44,7 +44,7 @@ class GenerateOptions:
 
 def scene_done(out: Path, image_id: str) -> bool:
     """The L-VMRD file is written last, so its presence means the scene is complete."""
-    return (out / "LVMRD" / f"{image_id}.json").exists()
+    return lvmrd_path(out, image_id).exists()
 
 
 _worker: dict = {}
@@ -53,13 +53,6 @@ _worker: dict = {}
 def _init_worker() -> None:
     _worker["client"] = physics.connect()
     _worker["scratch"] = Path(tempfile.mkdtemp(prefix="hitlgrasp-"))
-
-
-def _atomic_write(path: Path, write) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".part")
-    write(tmp)
-    os.replace(tmp, path)
 
 
 def generate_one(options: GenerateOptions, n: int) -> tuple[str, int]:
@@ -76,20 +69,15 @@ def generate_one(options: GenerateOptions, n: int) -> tuple[str, int]:
             break
     meta["domain"], meta["seed"] = options.domain, options.seed
     out = options.out
-    _atomic_write(out / IMAGES / f"{image_id}.jpg",
+    atomic_write(out / IMAGES / f"{image_id}.jpg",
                   lambda p: Image.fromarray(sim.rgb).save(p, "JPEG", quality=JPEG_QUALITY))
     depth_mm = np.clip(np.round(sim.depth * 1000), 0, 65535).astype(np.uint16)
-    _atomic_write(out / DEPTH / f"{image_id}.png", lambda p: Image.fromarray(depth_mm).save(p, "PNG"))
-    _atomic_write(out / SEGMENTATION / f"{image_id}.png", lambda p: Image.fromarray(index_seg).save(p, "PNG"))
-    _atomic_write(out / META / f"{image_id}.json", lambda p: p.write_text(json.dumps(meta, indent=1)))
+    atomic_write(out / DEPTH / f"{image_id}.png", lambda p: Image.fromarray(depth_mm).save(p, "PNG"))
+    atomic_write(out / SEGMENTATION / f"{image_id}.png", lambda p: Image.fromarray(index_seg).save(p, "PNG"))
+    atomic_write_text(out / META / f"{image_id}.json", json.dumps(meta, indent=1))
     write_scene(out, scene)
-    annotation = build_lvmrd(scene, options.seed)
-    _atomic_write(out / "LVMRD" / f"{image_id}.json", lambda p: write_lvmrd_to(annotation, p))
+    write_lvmrd(build_lvmrd(scene, options.seed), out)
     return image_id, len(scene.objects)
-
-
-def write_lvmrd_to(annotation: LvmrdAnnotation, path: Path) -> None:
-    path.write_text(json.dumps(annotation.to_json(), indent=1))
 
 
 def _run(args: tuple[GenerateOptions, int]) -> tuple[str, int]:

@@ -1,6 +1,18 @@
 """The two-stage grasp detector (MultiGrasp) and its language-conditioned variant (K-GPN)."""
 
-from hitlgrasp.models.grasp_detector.config import GraspDetectorConfig
-from hitlgrasp.models.grasp_detector.model import GraspDetector, GraspPrediction
+from __future__ import annotations
 
-__all__ = ["GraspDetector", "GraspDetectorConfig", "GraspPrediction"]
+from typing import Any
+
+from hitlgrasp.models.grasp_detector.config import GraspDetectorConfig, GraspRunConfig
+
+__all__ = ["GraspDetector", "GraspDetectorConfig", "GraspPrediction", "GraspRunConfig"]
+
+
+def __getattr__(name: str) -> Any:
+    """The torch model classes load on first use, so that the registry can list the task without torch."""
+    if name in ("GraspDetector", "GraspPrediction"):
+        from hitlgrasp.models.grasp_detector import model
+
+        return getattr(model, name)
+    raise AttributeError(name)

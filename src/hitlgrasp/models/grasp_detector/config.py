@@ -1,69 +1,91 @@
-"""Configuration of the grasp detector: one JSON file per trained model."""
+"""Configuration of the grasp detector: architecture (``model``), training and evaluation sections."""
 
 from __future__ import annotations
 
-import json
-from dataclasses import asdict, dataclass, field
-from pathlib import Path
+from typing import Annotated, Literal
 
-from hitlgrasp.configuration import dataclass_from_json
+from pydantic import Field
 
-TRAIN_K = ("free", "any")
+from hitlgrasp.config import RunConfig, Section
+from hitlgrasp.engine.settings import TrainSettings
+
+Count = Annotated[int, Field(ge=1)]
+Size = Annotated[int, Field(ge=32, le=4096)]
+Share = Annotated[float, Field(gt=0, le=1)]
 
 
-@dataclass
-class GraspDetectorConfig:
-    """``use_k`` selects K-GPN (conditioned on a grounded box) or End2End MultiGrasp."""
+class GraspDetectorConfig(Section):
+    """The network itself; ``use_k`` selects K-GPN (conditioned on a grounded box) or End2End MultiGrasp."""
 
-    backbone: str = "compact"  # compact | resnet50 | resnet101
+    backbone: Literal["compact", "resnet50", "resnet101"] = "compact"
     backbone_weights: str | None = None  # a local file; nothing is fetched
-    width: int = 320
-    height: int = 240
-    channels: tuple[int, ...] = (24, 48, 96)
+    width: Size = 320
+    height: Size = 240
+    channels: Annotated[tuple[Count, ...], Field(min_length=2)] = (24, 48, 96)
     use_k: bool = True
     surface_head: bool = True
     # grasp boxes at 320x240: sqrt(w*h) 12..29 px, h/w 0.2..0.9 (5th to 95th percentile of generated scenes)
-    anchor_sizes: tuple[int, ...] = (11, 15, 20, 27, 36)
-    anchor_ratios: tuple[float, ...] = (0.25, 0.45, 0.8)
-    roi_context: float = 1.2  # pool a square of this many times the box's longer side
-    roi_sampling: int = 2  # RoIAlign points per bin and axis; its CPU backward costs in proportion to their square
-    rpn_batch_per_image: int = 256
-    rpn_pre_nms_train: int = 1000
-    rpn_post_nms_train: int = 300
-    rpn_pre_nms_test: int = 400
-    rpn_post_nms_test: int = 100
-    rpn_nms: float = 0.7
-    object_context: int = 0  # K-GPN only: width of the pooled embedding of the whole box k (0: none)
-    context_layers: int = 1  # fully connected layers that mix a region with k's embedding and its place in k
-    object_class_loss: float = 0.0  # weight of an auxiliary loss that names k's class from that embedding
-    colour_jitter: float = 0.0  # training only: random brightness, contrast and saturation, up to this fraction
-    validation_images: int | None = 100  # val images scored after each epoch to keep "best" (None: all)
-    train_k: str = "free"  # the k drawn in training: a collision-free object with grasps, or "any" with grasps
-    roi_positives: int = 128
-    roi_negatives: int = 128
-    roi_hard_negatives: int = 0  # of those, how many are the best-scoring negatives (online hard example mining)
-    roi_size: int = 7
-    head_dim: int = 256
-    detections_per_image: int = 20
+    anchor_sizes: Annotated[tuple[Count, ...], Field(min_length=1)] = (11, 15, 20, 27, 36)
+    anchor_ratios: Annotated[tuple[Annotated[float, Field(gt=0)], ...], Field(min_length=1)] = (0.25, 0.45, 0.8)
+    roi_context: Annotated[float, Field(ge=1)] = 1.2  # pool a square of this many times the box's longer side
+    roi_sampling: Count = 2  # RoIAlign points per bin and axis; its CPU backward costs in proportion to their square
+    rpn_batch_per_image: Count = 256
+    rpn_pre_nms_train: Count = 1000
+    rpn_post_nms_train: Count = 300
+    rpn_pre_nms_test: Count = 400
+    rpn_post_nms_test: Count = 100
+    rpn_nms: Share = 0.7
+    object_context: Annotated[int, Field(ge=0)] = 0  # K-GPN only: width of the pooled embedding of box k (0: none)
+    context_layers: Count = 1  # fully connected layers that mix a region with k's embedding and its place in k
+    object_class_loss: Annotated[float, Field(ge=0)] = 0.0  # weight of an auxiliary loss naming k's class
+    roi_positives: Count = 128
+    roi_negatives: Count = 128
+    roi_hard_negatives: Annotated[int, Field(ge=0)] = 0  # of the negatives, the best-scoring ones (hard mining)
+    roi_size: Count = 7
+    head_dim: Count = 256
+    detections_per_image: Count = 20
+    output_nms: Share = 0.3
+    tiou_threshold: Share = 0.5
+    iou_threshold: Share = 0.5
+
+
+class GraspTrainSettings(TrainSettings):
+    """The engine's settings plus what only grasp training uses."""
+
+    colour_jitter: Annotated[float, Field(ge=0, le=1)] = 0.0  # random brightness, contrast, saturation
+    # the k drawn in training: a collision-free object with grasps ("free"), or any object with grasps ("any")
+    train_k: Literal["free", "any"] = "free"
+    validation_images: Count | None = 100  # val images scored at each validation to keep "best" (None: all)
+
+
+class GraspEvalSettings(Section):
+    """How predictions are made when scoring (in validation too); none of it changes the weights."""
+
     flip_test: bool = False  # average each region over the image and its mirror image (twice the head's work)
-    output_nms: float = 0.3
-    tiou_threshold: float = 0.5
-    iou_threshold: float = 0.5
-    extra: dict = field(default_factory=dict)  # free-form notes carried with a trained model
+    batch_size: Count = 8
 
-    def __post_init__(self) -> None:
-        if self.train_k not in TRAIN_K:
-            raise ValueError(f"train_k must be one of {TRAIN_K}, got {self.train_k!r}")
-        if self.context_layers < 1:
-            raise ValueError(f"context_layers must be at least 1, got {self.context_layers}")
 
-    def to_json(self) -> dict:
-        return asdict(self)
+class GraspRunConfig(RunConfig):
+    model: GraspDetectorConfig = GraspDetectorConfig()
+    train: GraspTrainSettings = GraspTrainSettings()
+    eval: GraspEvalSettings = GraspEvalSettings()
 
-    @classmethod
-    def from_json(cls, data: dict) -> GraspDetectorConfig:
-        return dataclass_from_json(cls, data, "grasp detector config keys")
 
-    @classmethod
-    def load(cls, path: Path) -> GraspDetectorConfig:
-        return cls.from_json(json.loads(Path(path).read_text()))
+# keys that lived in the model section before the run config had train and eval sections
+_LEGACY_TRAIN_KEYS = ("colour_jitter", "validation_images", "train_k")
+_LEGACY_EVAL_KEYS = ("flip_test",)
+
+
+def upgrade_legacy_info(info: dict) -> dict:
+    """The run config of a checkpoint written before the sections existed ("model_config" and "train")."""
+    model = dict(info.get("model_config") or {})
+    train = dict(info.get("train") or {})
+    evaluation: dict = {}
+    for key in _LEGACY_TRAIN_KEYS:
+        if key in model:
+            train[key] = model.pop(key)
+    for key in _LEGACY_EVAL_KEYS:
+        if key in model:
+            evaluation[key] = model.pop(key)
+    model.pop("extra", None)  # free-form notes, with no effect on the model
+    return {"model": model, "train": train, "eval": evaluation}

@@ -37,6 +37,20 @@ def tiou(boxes: Tensor, angles_deg: Tensor, k: Tensor) -> Tensor:
     return inside.float().mean(dim=1)
 
 
+def positives_inside_k(positive: Tensor, boxes: Tensor, matched: Tensor, target: dict[str, Tensor],
+                       threshold: float) -> Tensor:
+    """Algorithm 1's second condition, for both stages: of the ``positive`` boxes (a bool mask), those whose
+    rectangle, turned to its matched ground truth's angle, lies more than ``threshold`` inside k. Without a k
+    in ``target`` every positive stays."""
+    k = target.get("k")
+    if k is None or not positive.any():
+        return positive
+    idx = torch.nonzero(positive).squeeze(1)
+    kept = positive.clone()
+    kept[idx[tiou(boxes[idx], target["angles"][matched[idx]], k) <= threshold]] = False
+    return kept
+
+
 def knowledge_map(k_boxes: list[Tensor | None], height: int, width: int, stride: int, image_size: tuple[int, int],
                   device: torch.device) -> Tensor:
     """(B, 6, H, W) channels that tell every feature cell where the grounded box is."""
@@ -92,12 +106,9 @@ class KnowledgeGuidedRPN(RegionProposalNetwork):
             label = (matched >= 0).float()
             label[matched == self.proposal_matcher.BELOW_LOW_THRESHOLD] = 0.0
             label[matched == self.proposal_matcher.BETWEEN_THRESHOLDS] = -1.0
-            k = target.get("k")
-            if k is not None:
-                positive = torch.nonzero(label > 0).squeeze(1)
-                angles = target["angles"][matched[positive]]
-                outside = tiou(anchors_per_image[positive], angles, k) <= self.tiou_threshold
-                label[positive[outside]] = 0.0
+            positive = label > 0
+            inside = positives_inside_k(positive, anchors_per_image, matched, target, self.tiou_threshold)
+            label[positive & ~inside] = 0.0
             labels.append(label)
             matched_boxes.append(gt[matched.clamp(min=0)])
         return labels, matched_boxes

@@ -85,12 +85,13 @@ class GraspDetector(nn.Module):
         return self.loss(images, targets, k_boxes, generator)
 
     @torch.no_grad()
-    def predict(self, images: Tensor, k_boxes: list[Tensor | None] | None = None,
-                top: int | None = None) -> list[list[GraspPrediction]]:
-        """Ranked grasps per image, best first (score = mean of grasp and surface confidence)."""
+    def predict(self, images: Tensor, k_boxes: list[Tensor | None] | None = None, top: int | None = None,
+                flip_test: bool = False) -> list[list[GraspPrediction]]:
+        """Ranked grasps per image, best first (score = mean of grasp and surface confidence). ``flip_test``
+        averages each region over the image and its mirror image (twice the second stage's work)."""
         k_list = self._k(k_boxes, len(images))
         width, mirrored = images.shape[3], None
-        if self.config.flip_test:  # one backbone pass over both views; proposals come from the image itself
+        if flip_test:  # one backbone pass over both views; proposals come from the image itself
             _, both = self._features(torch.cat([images, images.flip(3)]), k_list + mirror_k(k_list, width))
             fused, mirrored = both[: len(images)], both[len(images):]
             image_list = ImageList(images, [(images.shape[2], width)] * len(images))

@@ -8,8 +8,9 @@ from torch import Tensor, nn
 from torchvision.models.detection._utils import BoxCoder, Matcher
 from torchvision.ops import box_iou, roi_align
 
+from hitlgrasp.data.transforms import flip_boxes
 from hitlgrasp.models.grasp_detector.config import GraspDetectorConfig
-from hitlgrasp.models.grasp_detector.kgpn import tiou
+from hitlgrasp.models.grasp_detector.kgpn import positives_inside_k
 from hitlgrasp.models.grasp_detector.object_context import ObjectContext
 from hitlgrasp.structures.grasp import NUM_ANGLE_CLASSES, angle_class, angle_from_class
 from hitlgrasp.structures.scene import CLASSES
@@ -18,14 +19,9 @@ from hitlgrasp.structures.scene import CLASSES
 MIRRORED_CLASS = torch.tensor([0] + [angle_class(-angle_from_class(c)) for c in range(1, NUM_ANGLE_CLASSES)])
 
 
-def mirror_boxes(boxes: Tensor, width: int) -> Tensor:
-    """(N, 4) boxes as they lie in the horizontally mirrored image."""
-    return torch.stack([width - boxes[:, 2], boxes[:, 1], width - boxes[:, 0], boxes[:, 3]], dim=1)
-
-
 def mirror_k(k_boxes: list[Tensor | None], width: int) -> list[Tensor | None]:
     """Each image's grounded box in the mirror image (None stays None)."""
-    return [None if k is None else mirror_boxes(k[None], width)[0] for k in k_boxes]
+    return [None if k is None else flip_boxes(k[None], width)[0] for k in k_boxes]
 
 
 def square_context(boxes: Tensor, context: float) -> Tensor:
@@ -74,12 +70,7 @@ class GraspRoIHead(nn.Module):
                 matched = torch.full((len(props),), -1, dtype=torch.long, device=props.device)
             else:
                 matched = self.matcher(box_iou(gt, props))
-            positive = matched >= 0
-            k = target.get("k")
-            if k is not None and positive.any():
-                idx = torch.nonzero(positive).squeeze(1)
-                angles = target["angles"][matched[idx]]
-                positive[idx[tiou(props[idx], angles, k) <= self.tiou_threshold]] = False
+            positive = positives_inside_k(matched >= 0, props, matched, target, self.tiou_threshold)
             pos_idx = torch.nonzero(positive).squeeze(1)
             neg_idx = torch.nonzero(~positive).squeeze(1)
             pos_idx = pos_idx[torch.randperm(len(pos_idx), generator=generator)[: self.positives]]
@@ -142,11 +133,11 @@ class GraspRoIHead(nn.Module):
         outputs over both views (test-time flip: training flips images too, so both views are familiar)."""
         probs, surface, boxes = self._outputs(fmap, proposals, k_boxes)
         if mirrored is not None:
-            m_probs, m_surface, m_boxes = self._outputs(mirrored, [mirror_boxes(p, width) for p in proposals],
+            m_probs, m_surface, m_boxes = self._outputs(mirrored, [flip_boxes(p, width) for p in proposals],
                                                         mirror_k(k_boxes, width))
             probs = (probs + m_probs[:, MIRRORED_CLASS.to(probs.device)]) / 2
             surface = None if surface is None else (surface + m_surface) / 2
-            boxes = (boxes + mirror_boxes(m_boxes, width)) / 2
+            boxes = (boxes + flip_boxes(m_boxes, width)) / 2
         conf = self._confidences(probs, surface)
         conf["boxes"] = boxes
         sizes = [len(p) for p in proposals]

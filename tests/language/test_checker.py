@@ -3,11 +3,11 @@ from pathlib import Path
 
 import pytest
 
-from hitlgrasp.data.checker import DescriptionError, check_description, parse_description
-from hitlgrasp.data.grammar import human_phrasing, robot_phrasings
 from hitlgrasp.data.lvmrd import build_lvmrd
 from hitlgrasp.data.scene_graph import RELATIONS, build_scene_graph
 from hitlgrasp.data.vmrd import read_scene
+from hitlgrasp.language.checker import DescriptionError, check_description, parse_description
+from hitlgrasp.language.grammar import human_phrasing, robot_phrasings
 
 
 @pytest.mark.parametrize(

@@ -10,9 +10,9 @@ import difflib
 import re
 from dataclasses import dataclass
 
-from hitlgrasp.data.grammar import RELATION_WORDS as _RELATION_TABLE
-from hitlgrasp.data.grammar import lexicon
 from hitlgrasp.data.scene_graph import SceneGraph, collision_free_objects
+from hitlgrasp.language.grammar import RELATION_WORDS as _RELATION_TABLE
+from hitlgrasp.language.grammar import lexicon
 from hitlgrasp.structures.scene import Scene
 
 # Checked in this order: "on the left of" is left, "on top of" is on.

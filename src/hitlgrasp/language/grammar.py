@@ -2,7 +2,7 @@
 
 The robot style is the small, regular language the image-to-text model learns
 to say; the human style adds synonyms, longer sentences and occasional typos,
-as a person typing a correction would. :mod:`hitlgrasp.data.checker` reads
+as a person typing a correction would. :mod:`hitlgrasp.language.checker` reads
 both back with the same lexicon.
 """
 

@@ -1,6 +1,6 @@
 import random
 
-from hitlgrasp.data.grammar import add_typo, human_phrasing, lexicon, robot_phrasings
+from hitlgrasp.language.grammar import add_typo, human_phrasing, lexicon, robot_phrasings
 from hitlgrasp.structures.scene import CLASSES
 
 

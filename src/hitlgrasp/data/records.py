@@ -1,0 +1,79 @@
+"""One reader of an L-VMRD root into scene records, for every model.
+
+A record is what one image's files say together: the VMRD scene (objects, boxes,
+relationship tree, grasps) and its L-VMRD extension (scene graph, collision-free objects,
+surface labels, descriptions). Per-task views (``data/transforms.py``, the datasets)
+are built on records and never read the files themselves.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from PIL import Image
+
+from hitlgrasp.data.lvmrd import Description, LvmrdAnnotation, read_lvmrd
+from hitlgrasp.data.vmrd import image_path, list_image_ids, read_scene
+from hitlgrasp.structures.scene import Scene
+
+
+@dataclass(frozen=True)
+class SceneRecord:
+    root: Path
+    scene: Scene
+    lvmrd: LvmrdAnnotation
+
+    @property
+    def image_id(self) -> str:
+        return self.scene.image_id
+
+    @property
+    def image_path(self) -> Path:
+        return image_path(self.root, self.image_id)
+
+    def load_image(self) -> Image.Image:
+        """The image as RGB, read fully now (the file is closed on return)."""
+        with Image.open(self.image_path) as img:
+            return img.convert("RGB")
+
+    def is_collision_free(self, object_index: int) -> bool:
+        return object_index in self.lvmrd.collision_free
+
+    def free_objects_with_grasps(self) -> list[int]:
+        """Indices of the objects that can be picked now and have at least one labelled grasp, in scene order:
+        the targets that grasp training and grasp evaluation may ask for."""
+        with_grasps = {label.object_index for label in self.scene.grasps}
+        return [o.index for o in self.scene.objects if o.index in with_grasps and self.is_collision_free(o.index)]
+
+    def descriptions(self, style: str | None = None) -> list[Description]:
+        """Every description, or those of one phrasing style ("robot" or "human")."""
+        return [d for d in self.lvmrd.descriptions if style is None or d.style == style]
+
+
+def read_record(root: Path, image_id: str) -> SceneRecord:
+    """Raises DatasetError (an unreadable annotation) or OSError / ValueError (an unreadable L-VMRD file)."""
+    return SceneRecord(Path(root), read_scene(root, image_id), read_lvmrd(root, image_id))
+
+
+class SceneRecords(Sequence[SceneRecord]):
+    """The records of one split (or every image when ``split`` is None or "all"), read on first use."""
+
+    def __init__(self, root: Path, split: str | None = None):
+        self.root = Path(root)
+        self.ids = list_image_ids(self.root, split)
+        self._cache: dict[str, SceneRecord] = {}
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+    def __getitem__(self, item):  # type: ignore[override]
+        if isinstance(item, slice):
+            return [self[i] for i in range(*item.indices(len(self)))]
+        return self.record(self.ids[item])
+
+    def record(self, image_id: str) -> SceneRecord:
+        if image_id not in self._cache:
+            self._cache[image_id] = read_record(self.root, image_id)
+        return self._cache[image_id]

@@ -1,0 +1,1 @@
+"""Language: the description grammar (robot and human phrasings) and the sentence checker."""
