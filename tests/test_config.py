@@ -26,6 +26,7 @@ def test_defaults_and_file_and_overrides_merge_in_that_order(tmp_path: Path):
     ({"model": {"wings": 2}}, "model.wings: unknown key"),
     ({"optimiser": {}}, "optimiser: unknown key"),
     ({"train": {"train_k": "random"}}, "train.train_k"),
+    ({"model": {"flip_test": True}}, "model.flip_test: unknown key (it is eval.flip_test now)"),
 ])
 def test_every_bad_value_names_its_key(tmp_path: Path, data: dict, words: str):
     path = tmp_path / "bad.json"

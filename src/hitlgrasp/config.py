@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, ClassVar, TypeVar
 
 from pydantic import BaseModel, ConfigDict, ValidationError
 
@@ -35,15 +35,18 @@ class RunConfig(Section):
     model: Section
     train: Section
     eval: Section
+    # keys that moved between sections ("model.flip_test": "eval.flip_test"), named in the error for the old place
+    moved_keys: ClassVar[dict[str, str]] = {}
 
 
 R = TypeVar("R", bound=RunConfig)
 
 
-def _describe(error: dict, cls: type[BaseModel]) -> str:
+def _describe(error: dict, cls: type[RunConfig]) -> str:
     key = ".".join(str(part) for part in error["loc"]) or "config"
     if error["type"] == "extra_forbidden":
-        return f"{key}: unknown key"
+        moved = cls.moved_keys.get(key)
+        return f"{key}: unknown key" + (f" (it is {moved} now)" if moved else "")
     if error["type"] == "missing":
         return f"{key}: missing"
     value = error.get("input")

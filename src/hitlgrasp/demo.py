@@ -5,16 +5,15 @@ from __future__ import annotations
 from pathlib import Path
 
 import click
-from PIL import Image, ImageDraw
+from PIL import ImageDraw
 
 from hitlgrasp.data.draw import draw_grasp, render_scene
-from hitlgrasp.data.grasp_dataset import GraspDataset
-from hitlgrasp.data.lvmrd import read_lvmrd
+from hitlgrasp.data.grasp_dataset import grasp_sample
+from hitlgrasp.data.records import SceneRecord, SceneRecords
 from hitlgrasp.data.validate import validate_root
-from hitlgrasp.data.vmrd import image_path, list_image_ids, read_scene
 from hitlgrasp.language.checker import DescriptionError, check_description
 from hitlgrasp.paths import DEFAULT_GRASP_WEIGHTS, SAMPLES
-from hitlgrasp.registry import LoadedModel
+from hitlgrasp.registry import LoadedModel, load
 from hitlgrasp.structures.grasp import matches_any
 
 PREDICTED = (255, 0, 255)
@@ -26,25 +25,20 @@ def load_default_kgpn() -> LoadedModel | None:
     stem = DEFAULT_GRASP_WEIGHTS["oracle"]
     if not stem.with_suffix(".json").exists():
         return None
-    from hitlgrasp.registry import load
-
     return load(stem)
 
 
-def explain_scene(root: Path, image_id: str, out: Path, detector: LoadedModel | None,
-                  dataset: GraspDataset | None) -> None:
-    scene = read_scene(root, image_id)
-    lvmrd = read_lvmrd(root, image_id)
-    with Image.open(image_path(root, image_id)) as image:
-        canvas = render_scene(image, scene, lvmrd)
-    click.echo(f"scene {root.name}/{image_id}: {', '.join(o.name for o in scene.objects)}")
+def explain_scene(record: SceneRecord, out: Path, detector: LoadedModel | None) -> None:
+    scene, lvmrd = record.scene, record.lvmrd
+    canvas = render_scene(record.load_image(), scene, lvmrd)
+    click.echo(f"scene {record.root.name}/{record.image_id}: {', '.join(o.name for o in scene.objects)}")
     spoken = lvmrd.grasp_descriptions()
     if not spoken:
         click.echo("  no collision-free object to describe")
         return
     said = spoken[0]
     click.echo(f"  robot says: '{said.text}'")
-    human = [d for d in lvmrd.descriptions if d.style == "human" and d.grasp]
+    human = [d for d in record.descriptions("human") if d.grasp]
     if human:
         try:
             result = check_description(human[0].text, scene, lvmrd.graph)
@@ -54,8 +48,8 @@ def explain_scene(root: Path, image_id: str, out: Path, detector: LoadedModel | 
                        f"{'true' if result.true else 'false'} here, subject {free}")
         except DescriptionError as err:
             click.echo(f"  a person types '{human[0].text}': not understood ({err})")
-    if detector is not None and dataset is not None:
-        sample = dataset[dataset.ids.index(image_id)]
+    if detector is not None:
+        sample = grasp_sample(record, detector.config.model.width, detector.config.model.height)
         pos = [int(i) for i in sample.object_index].index(said.subject)
         top = detector.model.predict(sample.image[None], [sample.object_boxes[pos]], top=1,
                                      flip_test=detector.config.eval.flip_test)[0]
@@ -68,7 +62,7 @@ def explain_scene(root: Path, image_id: str, out: Path, detector: LoadedModel | 
                        f"x {g.x:.0f} y {g.y:.0f} theta {g.theta:.0f} w {g.w:.0f} h {g.h:.0f}, "
                        f"score {best.score:.2f}, {verdict}")
             draw_grasp(ImageDraw.Draw(canvas), g, PREDICTED)
-    picture = out / f"{root.name}_{image_id}.png"
+    picture = out / f"{record.root.name}_{record.image_id}.png"
     canvas.save(picture)
     click.echo(f"  drawn: {picture}")
 
@@ -80,12 +74,9 @@ def run_demo(out: Path) -> None:
         status = "valid" if report.ok else f"INVALID ({len(report.problems)} problems)"
         click.echo(f"sample {domain}: {report.summary()} - {status}")
     detector = load_default_kgpn()
-    root = SAMPLES / "sim"
-    size = detector.config.model if detector else None
-    dataset = GraspDataset(root, None, size.width, size.height) if size else None
     if detector is None:
         click.echo("no trained grasp weights in weights/ yet: showing labels and language only")
-    for image_id in list_image_ids(root)[:3]:
-        explain_scene(root, image_id, out, detector, dataset)
+    for record in SceneRecords(SAMPLES / "sim")[:3]:
+        explain_scene(record, out, detector)
     click.echo(f"labels drawn in colour per object (grasps green = surface, red = covered); "
                f"the detector's grasp in magenta. Pictures in {out}/")

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, ClassVar, Literal
 
 from pydantic import Field
 
@@ -65,15 +65,17 @@ class GraspEvalSettings(Section):
     batch_size: Count = 8
 
 
+# keys that lived in the model section before the run config had train and eval sections
+_LEGACY_TRAIN_KEYS = ("colour_jitter", "validation_images", "train_k")
+_LEGACY_EVAL_KEYS = ("flip_test",)
+
+
 class GraspRunConfig(RunConfig):
     model: GraspDetectorConfig = GraspDetectorConfig()
     train: GraspTrainSettings = GraspTrainSettings()
     eval: GraspEvalSettings = GraspEvalSettings()
-
-
-# keys that lived in the model section before the run config had train and eval sections
-_LEGACY_TRAIN_KEYS = ("colour_jitter", "validation_images", "train_k")
-_LEGACY_EVAL_KEYS = ("flip_test",)
+    moved_keys: ClassVar[dict[str, str]] = ({f"model.{k}": f"train.{k}" for k in _LEGACY_TRAIN_KEYS}
+                                            | {f"model.{k}": f"eval.{k}" for k in _LEGACY_EVAL_KEYS})
 
 
 def upgrade_legacy_info(info: dict) -> dict:
