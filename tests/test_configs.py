@@ -5,19 +5,23 @@ import pytest
 from hitlgrasp.config import load_run_config
 from hitlgrasp.models.grasp_detector import GraspDetector, GraspRunConfig
 from hitlgrasp.paths import CONFIGS
+from hitlgrasp.registry import get_task
 
 FILES = sorted(CONFIGS.rglob("*.json"))
+BUDGET_MINUTES = {"grasp": 60, "grounding": 45}  # the issues' training budgets on 2 cores
 
 
 def test_configs_are_found():
-    assert {p.stem for p in FILES} >= {"grasp_kgpn", "grasp_end2end"}
+    assert {p.stem for p in FILES} >= {"grasp_kgpn", "grasp_end2end", "grounding_bert", "grounding_transformer"}
 
 
 @pytest.mark.parametrize("path", FILES, ids=lambda p: p.stem)
-def test_config_builds(path):
-    config = load_run_config(GraspRunConfig, path)
-    assert config.train.max_minutes and config.train.max_minutes <= 60  # the issue's training budget
-    GraspDetector(config.model)
+def test_config_parses_strictly_for_its_task(path):
+    task = path.stem.split("_")[0]
+    config = load_run_config(get_task(task).config_class, path)
+    assert config.train.max_minutes and config.train.max_minutes <= BUDGET_MINUTES[task]
+    if task == "grasp":
+        GraspDetector(config.model)
 
 
 def test_pilot_overrides_in_the_docs_apply():

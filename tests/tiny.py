@@ -44,3 +44,17 @@ def tiny_kgpn_step(**overrides) -> tuple[GraspDetector, GraspSample]:
     assert torch.isfinite(total)
     total.backward()
     return model, sample
+
+
+def tiny_grounding(encoder: str = "transformer", **overrides):
+    """A tiny grounding run config for the sample scenes (96x72 input)."""
+    from hitlgrasp.models.grounding.config import GroundingConfig, GroundingRunConfig, GroundingTrainSettings
+
+    model = dict(width=96, height=72, channels=(4, 8, 8, 16, 16), encoder=encoder, embed_dim=16, fusion_dim=16,
+                 transformer_dim=16, transformer_layers=1, transformer_heads=2, transformer_feedforward=32,
+                 anchors=((8, 8), (12, 12), (16, 16), (20, 20), (24, 24), (28, 28), (32, 32), (40, 40), (48, 48)))
+    model.update(overrides.pop("model", {}))
+    train = dict(epochs=1, batch_size=2, lr=3e-3, warmup_steps=1, limit_batches=2, checkpoint_minutes=60,
+                 sentences_per_image=3, validation_images=2)
+    train.update(overrides.pop("train", {}))
+    return GroundingRunConfig(model=GroundingConfig(**model), train=GroundingTrainSettings(**train), **overrides)

@@ -15,3 +15,4 @@ CONFIGS = PROJECT_ROOT / "configs"
 WEIGHTS = PROJECT_ROOT / "weights"
 
 DEFAULT_GRASP_WEIGHTS = {"oracle": WEIGHTS / "grasp_kgpn", "end2end": WEIGHTS / "grasp_end2end"}
+DEFAULT_GROUNDING_WEIGHTS = {"bert": WEIGHTS / "grounding_bert", "transformer": WEIGHTS / "grounding_transformer"}

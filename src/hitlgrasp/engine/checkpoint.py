@@ -12,7 +12,7 @@ from torch import nn
 from hitlgrasp.engine.checkpoint_info import CheckpointError, paths, read_info
 from hitlgrasp.files import atomic_write, atomic_write_text
 
-__all__ = ["CheckpointError", "load_checkpoint", "paths", "read_info", "save_checkpoint"]
+__all__ = ["CheckpointError", "export_weights", "load_checkpoint", "paths", "read_info", "save_checkpoint"]
 
 
 def _optimizer_tensors(optimizer: torch.optim.Optimizer) -> tuple[dict[str, torch.Tensor], dict]:
@@ -27,12 +27,19 @@ def _optimizer_tensors(optimizer: torch.optim.Optimizer) -> tuple[dict[str, torc
     return tensors, {"param_groups": state["param_groups"], "scalars": scalars}
 
 
+def model_state(model: nn.Module) -> dict[str, torch.Tensor]:
+    """What a checkpoint keeps of a model: its ``checkpoint_state()`` when it has one (a model that reuses a
+    pretrained encoder from its own folder leaves the frozen part out), else its whole state dict."""
+    state = getattr(model, "checkpoint_state", None)
+    return state() if callable(state) else model.state_dict()
+
+
 def save_checkpoint(stem: Path, model: nn.Module, info: dict, optimizer: torch.optim.Optimizer | None = None,
                     generator: torch.Generator | None = None, averaged: nn.Module | None = None) -> Path:
     """Write ``stem.safetensors`` and ``stem.json`` atomically (a crash never leaves half a file).
     ``averaged`` (the weight average of a training run) is kept beside the weights, for a resume."""
     weights, meta = paths(stem)
-    tensors = {f"model.{k}": v.detach().contiguous() for k, v in model.state_dict().items()}
+    tensors = {f"model.{k}": v.detach().contiguous() for k, v in model_state(model).items()}
     if averaged is not None:
         tensors.update({f"average.{k}": v.detach().contiguous() for k, v in averaged.state_dict().items()})
     info = dict(info)
@@ -60,10 +67,17 @@ def load_checkpoint(stem: Path, model: nn.Module, optimizer: torch.optim.Optimiz
     except Exception as err:  # safetensors raises its own error types for corrupt files
         raise CheckpointError(f"cannot read checkpoint {weights}: {err}") from None
     state = {k[len("model."):]: v for k, v in tensors.items() if k.startswith("model.")}
+    external = getattr(model, "external_keys", None)
+    external = external() if callable(external) else set()
     try:
-        model.load_state_dict(state)
+        missing, unexpected = model.load_state_dict(state, strict=False)
     except RuntimeError as err:
         raise CheckpointError(f"checkpoint {weights} does not fit this model: {str(err).splitlines()[0]}") from None
+    missing = [k for k in missing if k not in external]
+    if missing or unexpected:
+        shown = ", ".join((missing or unexpected)[:3])
+        raise CheckpointError(f"checkpoint {weights} does not fit this model: "
+                              f"{'missing' if missing else 'unexpected'} keys {shown}")
     if optimizer is not None and "optimizer" in info:
         meta = info["optimizer"]
         restored: dict = {}
@@ -82,3 +96,20 @@ def load_checkpoint(stem: Path, model: nn.Module, optimizer: torch.optim.Optimiz
         generator.set_state(tensors["rng.generator"])
         torch.set_rng_state(tensors["rng.torch"])
     return info
+
+
+def export_weights(stem: Path, out: Path, half: bool = True) -> Path:
+    """A checkpoint's weights and JSON for shipping: no optimizer, RNG or weight-average state, and floating
+    point tensors in half precision when ``half`` (loading casts them back to the model's own precision)."""
+    weights, _ = paths(stem)
+    try:
+        tensors = load_file(str(weights))
+    except Exception as err:  # safetensors raises its own error types for corrupt files
+        raise CheckpointError(f"cannot read checkpoint {weights}: {err}") from None
+    kept = {k: (v.half() if half and v.is_floating_point() else v).contiguous()
+            for k, v in tensors.items() if k.startswith("model.")}
+    info = {k: v for k, v in read_info(stem).items() if k != "optimizer"}
+    out_weights, out_meta = paths(out)
+    atomic_write(out_weights, lambda tmp: save_file(kept, str(tmp)))
+    atomic_write_text(out_meta, json.dumps(info | {"half_precision": half}, indent=1))
+    return out_weights

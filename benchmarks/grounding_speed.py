@@ -1,0 +1,61 @@
+"""Time to ground one sentence on one image, image and text encoders included (no cached sentence vectors).
+
+    .venv/bin/python benchmarks/grounding_speed.py --data data/sim [--encoder bert|transformer] [--checkpoint CKPT]
+
+Also times a correction on an image already seen (the text encoder and fusion only), as the
+interactive loop re-plans after a person's sentence.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from pathlib import Path
+
+import torch
+
+from hitlgrasp.data.grounding_dataset import GroundingDataset
+from hitlgrasp.paths import DEFAULT_GROUNDING_WEIGHTS
+from hitlgrasp.registry import load
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--data", type=Path, required=True)
+    parser.add_argument("--split", default="test")
+    parser.add_argument("--encoder", default="bert", choices=["bert", "transformer"])
+    parser.add_argument("--checkpoint", type=Path)
+    parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--limit", type=int, default=200)
+    args = parser.parse_args()
+    torch.set_num_threads(args.threads)
+    loaded = load(args.checkpoint or DEFAULT_GROUNDING_WEIGHTS[args.encoder])
+    model, config = loaded.model, loaded.config
+    data = GroundingDataset(args.data, args.split, config.model.width, config.model.height, styles=("human",))
+    whole, correction = [], []
+    index = torch.zeros(1, dtype=torch.long)
+    for i in range(min(args.limit, len(data))):
+        sample = data[i]
+        if not sample.queries:
+            continue
+        text = sample.queries[0].text
+        model._text_cache.clear()
+        start = time.perf_counter()
+        features = model.image_features(sample.image[None])
+        model.ground_features(features, index, [text], config.eval.threshold)
+        whole.append(time.perf_counter() - start)
+        model._text_cache.clear()
+        start = time.perf_counter()
+        model.ground_features(features, index, [text + " please"], config.eval.threshold)
+        correction.append(time.perf_counter() - start)
+    whole, correction = whole[1:], correction[1:]  # the first call warms up
+    print(f"{args.encoder}: median {1000 * statistics.median(whole):.1f} ms per sentence and image "
+          f"(p90 {1000 * sorted(whole)[int(0.9 * (len(whole) - 1))]:.1f}); a correction on a seen image "
+          f"{1000 * statistics.median(correction):.1f} ms; {len(whole)} images, {args.threads} threads, "
+          f"{config.model.width}x{config.model.height}")
+
+
+if __name__ == "__main__":
+    with torch.no_grad():
+        main()

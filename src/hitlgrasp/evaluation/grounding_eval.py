@@ -1,0 +1,87 @@
+"""Grounding accuracy: acc@0.5 with "not found" counted as wrong, and how often absent objects are rejected."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import torch
+from tqdm import tqdm
+
+from hitlgrasp.data.grounding_dataset import Query
+from hitlgrasp.evaluation.metrics import box_iou
+
+MAX_PRESENT_REJECTED = 5.0  # percent of true sentences the chosen threshold may reject, at most
+
+
+class Grounder(Protocol):
+    def eval(self) -> Any: ...
+
+    def image_features(self, images: torch.Tensor) -> dict: ...
+
+    def ground_features(self, features: dict, image_index: torch.Tensor, texts: list[str],
+                        threshold: float = 0.5) -> Sequence[Any]: ...
+
+
+@dataclass(frozen=True)
+class Outcome:
+    present: bool  # the sentence names an object in the scene
+    score: float  # 1 - p(not in the scene)
+    box_correct: bool  # the box has IoU >= the threshold with the subject's box (False when absent)
+
+
+def ground_outcomes(model: Grounder, items: Iterable[tuple[torch.Tensor, dict[int, torch.Tensor], list[Query]]],
+                    batch_size: int = 32, iou: float = 0.5, progress: bool = False,
+                    total: int | None = None) -> list[Outcome]:
+    """Each image's features once, then its sentences in batches."""
+    model.eval()
+    outcomes: list[Outcome] = []
+    for image, boxes, queries in tqdm(items, total=total, desc="eval grounding", disable=None if progress else True,
+                                      leave=False):
+        if not queries:
+            continue
+        with torch.no_grad():
+            features = model.image_features(image[None])
+        for start in range(0, len(queries), batch_size):
+            chunk = queries[start:start + batch_size]
+            index = torch.zeros(len(chunk), dtype=torch.long)
+            for query, result in zip(chunk, model.ground_features(features, index, [q.text for q in chunk], 0.0)):
+                present = query.subject is not None
+                correct = present and box_iou(result.box, boxes[query.subject].tolist()) >= iou
+                outcomes.append(Outcome(present, result.score, correct))
+    return outcomes
+
+
+def grounding_metrics(outcomes: list[Outcome], threshold: float) -> dict[str, float]:
+    """Percentages: ``acc@0.5`` over sentences with a subject (a rejected one counts as wrong),
+    ``rejected_absent`` over sentences without, ``rejected_present`` over sentences with; and counts."""
+    present = [o for o in outcomes if o.present]
+    absent = [o for o in outcomes if not o.present]
+
+    def share(items: list[Outcome], test) -> float:
+        return 100.0 * sum(map(test, items)) / len(items) if items else float("nan")
+
+    return {
+        "acc@0.5": share(present, lambda o: o.box_correct and o.score >= threshold),
+        "rejected_absent": share(absent, lambda o: o.score < threshold),
+        "rejected_present": share(present, lambda o: o.score < threshold),
+        "n": float(len(outcomes)),
+        "n_present": float(len(present)),
+        "n_absent": float(len(absent)),
+    }
+
+
+def choose_threshold(outcomes: list[Outcome]) -> float:
+    """The threshold (0.01 steps) that maximises acc@0.5 plus the share of absent sentences rejected,
+    among those that reject at most MAX_PRESENT_REJECTED percent of true sentences; ties go low."""
+    best, best_value = 0.5, float("-inf")
+    for step in range(1, 100):
+        threshold = step / 100
+        m = grounding_metrics(outcomes, threshold)
+        if m["rejected_present"] > MAX_PRESENT_REJECTED:
+            continue
+        value = m["acc@0.5"] + (m["rejected_absent"] if m["n_absent"] else 0.0)
+        if value > best_value:
+            best, best_value = threshold, value
+    return best

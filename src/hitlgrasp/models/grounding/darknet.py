@@ -1,0 +1,53 @@
+"""Darknet-style visual encoders with outputs at strides 8, 16 and 32 (YOLOv3's three scales)."""
+
+from __future__ import annotations
+
+from torch import Tensor, nn
+
+
+def conv_bn(cin: int, cout: int, kernel: int, stride: int = 1) -> nn.Sequential:
+    return nn.Sequential(nn.Conv2d(cin, cout, kernel, stride, kernel // 2, bias=False), nn.BatchNorm2d(cout),
+                         nn.LeakyReLU(0.1, inplace=True))
+
+
+class Residual(nn.Module):
+    """Darknet's residual block: 1x1 halving the channels, 3x3 restoring them, plus the input."""
+
+    def __init__(self, channels: int):
+        super().__init__()
+        self.body = nn.Sequential(conv_bn(channels, channels // 2, 1), conv_bn(channels // 2, channels, 3))
+
+    def forward(self, x: Tensor) -> Tensor:
+        return x + self.body(x)
+
+
+class Darknet(nn.Module):
+    """A stem, then five stride-2 stages of residual blocks; returns {stride: feature} for 8, 16, 32.
+    ``blocks`` (1, 1, 1, 1, 1) with narrow ``channels`` is the compact CPU default; (1, 2, 8, 8, 4) with
+    (64, 128, 256, 512, 1024) is Darknet-53."""
+
+    def __init__(self, channels: tuple[int, ...], blocks: tuple[int, ...], stem: int):
+        super().__init__()
+        self.stem = conv_bn(3, stem, 3)
+        stages, cin = [], stem
+        for cout, count in zip(channels, blocks):
+            stages.append(nn.Sequential(conv_bn(cin, cout, 3, 2), *[Residual(cout) for _ in range(count)]))
+            cin = cout
+        self.stages = nn.ModuleList(stages)
+        self.out_channels = {8: channels[2], 16: channels[3], 32: channels[4]}
+
+    def forward(self, x: Tensor) -> dict[int, Tensor]:
+        x = self.stem(x)
+        out = {}
+        for i, stage in enumerate(self.stages):
+            x = stage(x)
+            stride = 2 ** (i + 1)
+            if stride in self.out_channels:
+                out[stride] = x
+        return out
+
+
+def build_visual(kind: str, channels: tuple[int, ...]) -> Darknet:
+    if kind == "darknet53":
+        return Darknet((64, 128, 256, 512, 1024), (1, 2, 8, 8, 4), 32)
+    return Darknet(tuple(channels), (1, 1, 1, 1, 1), max(8, channels[0] // 2))

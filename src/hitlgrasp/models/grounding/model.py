@@ -1,0 +1,295 @@
+"""One-stage visual grounding (paper Section 3.3, after Yang et al. 2019): a sentence to one box, or none.
+
+Visual features at three strides, a sentence vector from the text encoder, and the 8-channel
+coordinate map are fused per cell; a YOLOv3-style head scores 3 anchors per cell. One softmax runs
+over every anchor of every scale plus one "not in the scene" logit, so that a sentence about an
+absent object can say so. The image's share of the first fusion layer is computed once per image
+(:meth:`GroundingModel.image_features`), so a person's correction re-grounds without the image encoder.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import torch
+import torch.nn.functional as F
+from torch import Tensor, nn
+
+from hitlgrasp.language.text_encoders import BertSentenceEncoder, TransformerSentenceEncoder
+from hitlgrasp.language.words import Vocabulary
+from hitlgrasp.models.grounding.config import GroundingConfig
+from hitlgrasp.models.grounding.darknet import build_visual, conv_bn
+from hitlgrasp.structures.scene import CLASSES
+
+IMAGE_MEAN = (0.485, 0.456, 0.406)
+IMAGE_STD = (0.229, 0.224, 0.225)
+COORD_CHANNELS = 8
+TEXT_CACHE = 50_000  # sentences whose frozen-encoder vector is kept
+
+
+@dataclass(frozen=True)
+class GroundingResult:
+    """``box`` (x1, y1, x2, y2) in input pixels; ``score`` = 1 - p(not in the scene); ``found`` = score at or
+    above the threshold."""
+
+    box: tuple[float, float, float, float]
+    score: float
+    found: bool
+
+
+def coordinate_map(height: int, width: int, device: torch.device) -> Tensor:
+    """(8, H, W): each cell's xmin, ymin, xmax, ymax, x centre, y centre in [-1, 1], then 1/H and 1/W."""
+    ys = torch.arange(height, device=device, dtype=torch.float32)
+    xs = torch.arange(width, device=device, dtype=torch.float32)
+    gy, gx = torch.meshgrid(ys, xs, indexing="ij")
+    return torch.stack([gx / width * 2 - 1, gy / height * 2 - 1, (gx + 1) / width * 2 - 1, (gy + 1) / height * 2 - 1,
+                        (gx + 0.5) / width * 2 - 1, (gy + 0.5) / height * 2 - 1,
+                        torch.full_like(gx, 1 / height), torch.full_like(gx, 1 / width)])
+
+
+def shape_iou(wh: Tensor, anchors: Tensor) -> Tensor:
+    """IoU of a (w, h) with each anchor's (w, h), both centred at one point."""
+    inter = torch.minimum(wh[0], anchors[:, 0]) * torch.minimum(wh[1], anchors[:, 1])
+    return inter / (wh[0] * wh[1] + anchors[:, 0] * anchors[:, 1] - inter)
+
+
+def build_text_encoder(config: GroundingConfig) -> nn.Module:
+    if config.encoder == "bert":
+        return BertSentenceEncoder(config.bert_path, config.bert_pooling, max_tokens=config.max_tokens)
+    if not config.vocabulary:
+        raise ValueError("the transformer encoder needs model.vocabulary (built from the training text)")
+    return TransformerSentenceEncoder(Vocabulary(list(config.vocabulary)), config.transformer_dim,
+                                      config.transformer_layers, config.transformer_heads,
+                                      config.transformer_feedforward, config.max_tokens)
+
+
+class GroundingModel(nn.Module):
+    def __init__(self, config: GroundingConfig):
+        super().__init__()
+        if len(config.anchors) % len(config.strides):
+            raise ValueError(f"{len(config.anchors)} anchors cannot be shared by {len(config.strides)} strides")
+        self.config = config
+        self.strides = tuple(sorted(config.strides))
+        self.per_cell = len(config.anchors) // len(self.strides)
+        e, f = config.embed_dim, config.fusion_dim
+        self.visual = build_visual(config.visual, config.channels)
+        self.text_encoder = build_text_encoder(config)
+        self.text_proj = nn.Sequential(nn.Linear(self.text_encoder.out_dim, e), nn.ReLU(inplace=True), nn.Linear(e, e))
+        keys = [str(s) for s in self.strides]
+        self.visual_proj = nn.ModuleDict({k: nn.Conv2d(self.visual.out_channels[int(k)], e, 1) for k in keys})
+        # the first fusion layer, a 1x1 conv over [visual | text | coordinates], split into its image part
+        # (once per image) and its text part (once per sentence)
+        self.fuse_image = nn.ModuleDict({k: nn.Conv2d(e + COORD_CHANNELS, f, 1) for k in keys})
+        self.fuse_text = nn.ModuleDict({k: nn.Linear(e, f, bias=False) for k in keys})
+        self.trunk = nn.ModuleDict({k: nn.Sequential(nn.BatchNorm2d(f), nn.ReLU(inplace=True), conv_bn(f, f, 3),
+                                                     conv_bn(f, f, 1)) for k in keys})
+        self.head = nn.ModuleDict({k: nn.Conv2d(f, self.per_cell * 5, 1) for k in keys})
+        self.absent = nn.Sequential(nn.Linear(f * len(keys), f), nn.ReLU(inplace=True), nn.Linear(f, 1))
+        # training only: from the image's features alone, where every object is and what it is, so that the
+        # encoder learns objects from all of an image's boxes at once, not just from the one a sentence names
+        self.objectness = nn.ModuleDict({k: nn.Conv2d(f, self.per_cell, 1) for k in keys})
+        self.classify = nn.Linear(f, len(CLASSES))
+        self.register_buffer("anchors", torch.tensor(config.anchors, dtype=torch.float32), persistent=False)
+        self.register_buffer("mean", torch.tensor(IMAGE_MEAN).view(1, 3, 1, 1), persistent=False)
+        self.register_buffer("std", torch.tensor(IMAGE_STD).view(1, 3, 1, 1), persistent=False)
+        self._freeze_text_encoder(config)
+        self._text_cache: OrderedDict[str, Tensor] = OrderedDict()
+        self._grids: dict[tuple, Tensor] = {}
+
+    # --- text -----------------------------------------------------------------------------------------
+    def _freeze_text_encoder(self, config: GroundingConfig) -> None:
+        """BERT is frozen but for its top ``bert_trainable_layers`` layers; the transformer trains whole."""
+        if config.encoder != "bert":
+            return
+        bert = self.text_encoder.bert
+        for p in bert.parameters():
+            p.requires_grad_(False)
+        layers = bert.encoder.layer
+        for layer in layers[len(layers) - min(config.bert_trainable_layers, len(layers)):]:
+            for p in layer.parameters():
+                p.requires_grad_(True)
+
+    @property
+    def text_frozen(self) -> bool:
+        return not any(p.requires_grad for p in self.text_encoder.parameters())
+
+    def train(self, mode: bool = True) -> GroundingModel:
+        super().train(mode)
+        if self.config.encoder == "bert" and self.text_frozen:
+            self.text_encoder.eval()  # a frozen encoder keeps its dropout off, so its vectors can be cached
+        return self
+
+    def encoder_parameters(self) -> list[nn.Parameter]:
+        """The pretrained encoder's trainable parameters (empty when frozen or not pretrained)."""
+        if self.config.encoder != "bert":
+            return []
+        return [p for p in self.text_encoder.parameters() if p.requires_grad]
+
+    def external_keys(self) -> set[str]:
+        """State that comes from the pretrained encoder's own folder, not from our checkpoints."""
+        if self.config.encoder != "bert":
+            return set()
+        frozen = {name for name, p in self.text_encoder.named_parameters() if not p.requires_grad}
+        buffers = {name for name, _ in self.text_encoder.named_buffers()}
+        return {f"text_encoder.{name}" for name in frozen | buffers}
+
+    def checkpoint_state(self) -> dict[str, Tensor]:
+        external = self.external_keys()
+        return {k: v for k, v in self.state_dict().items() if k not in external}
+
+    def _sentence_vectors(self, texts: list[str]) -> Tensor:
+        if not self.text_frozen:
+            return self.text_encoder(texts)
+        missing = [t for t in dict.fromkeys(texts) if t not in self._text_cache]
+        if missing:
+            with torch.no_grad():
+                for text, vector in zip(missing, self.text_encoder(missing)):
+                    self._text_cache[text] = vector
+            while len(self._text_cache) > TEXT_CACHE:
+                self._text_cache.popitem(last=False)
+        return torch.stack([self._text_cache[t] for t in texts])
+
+    def encode_texts(self, texts: list[str]) -> Tensor:
+        """(N, embed_dim) L2-normalised sentence vectors."""
+        return F.normalize(self.text_proj(self._sentence_vectors(texts)), dim=1)
+
+    # --- image ----------------------------------------------------------------------------------------
+    def image_features(self, images: Tensor) -> dict[int, Tensor]:
+        """Per stride, the image's share of the first fusion layer: (B, fusion_dim, H, W)."""
+        feats = self.visual((images - self.mean) / self.std)
+        out = {}
+        for s in self.strides:
+            v = F.normalize(self.visual_proj[str(s)](feats[s]), dim=1)
+            coord = coordinate_map(v.shape[2], v.shape[3], v.device).expand(len(v), -1, -1, -1)
+            out[s] = self.fuse_image[str(s)](torch.cat([v, coord], dim=1))
+        return out
+
+    def _anchor_grid(self, features: dict[int, Tensor]) -> Tensor:
+        """(T, 5) per anchor: cell column, cell row, stride, anchor width, anchor height, in score order."""
+        key = tuple((s, *features[s].shape[2:]) for s in self.strides)
+        if key not in self._grids:
+            rows = []
+            for n, (s, h, w) in enumerate(key):
+                anchors = self.anchors[n * self.per_cell:(n + 1) * self.per_cell].cpu()
+                gy, gx = torch.meshgrid(torch.arange(h), torch.arange(w), indexing="ij")
+                cells = torch.stack([gx.reshape(-1), gy.reshape(-1)], 1).float()
+                cells = cells.repeat_interleave(self.per_cell, 0)
+                sizes = anchors.repeat(h * w, 1)
+                rows.append(torch.cat([cells, torch.full((len(cells), 1), float(s)), sizes], 1))
+            self._grids[key] = torch.cat(rows)
+        return self._grids[key].to(self.anchors.device)
+
+    def score(self, features: dict[int, Tensor], image_index: Tensor, text: Tensor) -> tuple[Tensor, Tensor]:
+        """(logits (N, T + 1), the last one "not in the scene"; box terms (N, T, 4)) for N sentences, each
+        about the image ``image_index[n]`` of ``features``."""
+        logits, deltas, pooled = [], [], []
+        for s in self.strides:
+            k = str(s)
+            x = features[s][image_index] + self.fuse_text[k](text)[:, :, None, None]
+            x = self.trunk[k](x)
+            pooled.append(x.amax(dim=(2, 3)))
+            out = self.head[k](x)
+            n, _, h, w = out.shape
+            out = out.view(n, self.per_cell, 5, h, w).permute(0, 3, 4, 1, 2).reshape(n, h * w * self.per_cell, 5)
+            logits.append(out[..., 4])
+            deltas.append(out[..., :4])
+        logits.append(self.absent(torch.cat(pooled, 1)))
+        return torch.cat(logits, 1), torch.cat(deltas, 1)
+
+    # --- training -------------------------------------------------------------------------------------
+    def targets(self, grid: Tensor, boxes: list[Tensor | None]) -> tuple[Tensor, Tensor, Tensor]:
+        """(index per sentence: its positive anchor, or T for "not in the scene"; which have a box; box
+        terms to regress (N, 4): sigmoid offsets in the cell and log size ratios)."""
+        total = len(grid)
+        index = torch.full((len(boxes),), total, dtype=torch.long)
+        terms = torch.zeros(len(boxes), 4)
+        for n, box in enumerate(boxes):
+            if box is None:
+                continue
+            x1, y1, x2, y2 = box.tolist()
+            w, h, cx, cy = max(x2 - x1, 1.0), max(y2 - y1, 1.0), (x1 + x2) / 2, (y1 + y2) / 2
+            best = int(shape_iou(torch.tensor([w, h]), self.anchors.cpu()).argmax())
+            level, local = divmod(best, self.per_cell)
+            stride = self.strides[level]
+            candidates = (grid[:, 2] == stride).nonzero().squeeze(1)
+            cols, rows = int(grid[candidates, 0].max()) + 1, int(grid[candidates, 1].max()) + 1
+            j, i = min(int(cx // stride), cols - 1), min(int(cy // stride), rows - 1)
+            index[n] = int(candidates[0]) + (i * cols + j) * self.per_cell + local
+            aw, ah = self.anchors[best].tolist()
+            terms[n] = torch.tensor([cx / stride - j, cy / stride - i, torch.log(torch.tensor(w / aw)),
+                                     torch.log(torch.tensor(h / ah))])
+        return index.to(grid.device), index < total, terms.to(grid.device)
+
+    def auxiliary_losses(self, features: dict[int, Tensor], grid: Tensor, objects: list[tuple[int, Tensor, int]],
+                         weight: float) -> dict[str, Tensor]:
+        """Objectness (binary cross entropy, positive at each object's anchor, positives and negatives
+        averaged apart) and the class
+        of each object at its anchor, from the image features alone; ``objects``: (image, box, class id)."""
+        flat, logits = [], []
+        for s in self.strides:
+            x = F.relu(features[s])
+            n, f, h, w = x.shape
+            flat.append(x.permute(0, 2, 3, 1).reshape(n, h * w, f).repeat_interleave(self.per_cell, 1))
+            logits.append(self.objectness[str(s)](x).permute(0, 2, 3, 1).reshape(n, h * w * self.per_cell))
+        flat_features, objectness = torch.cat(flat, 1), torch.cat(logits, 1)
+        index, _, _ = self.targets(grid, [box for _, box, _ in objects])
+        images = torch.tensor([i for i, _, _ in objects], dtype=torch.long, device=grid.device)
+        target = torch.zeros_like(objectness)
+        target[images, index] = 1.0
+        classes = torch.tensor([c for _, _, c in objects], dtype=torch.long, device=grid.device)
+        each = F.binary_cross_entropy_with_logits(objectness, target, reduction="none")
+        found = each[target > 0].mean() + each[target == 0].mean()  # positives and negatives weigh alike
+        named = F.cross_entropy(self.classify(flat_features[images, index]), classes)
+        return {"loss_objectness": weight * found, "loss_object_class": weight * named}
+
+    def forward(self, images: Tensor, image_index: Tensor, texts: list[str], boxes: list[Tensor | None],
+                box_weight: float = 5.0, objects: list[tuple[int, Tensor, int]] | None = None,
+                auxiliary_weight: float = 0.0) -> dict[str, Tensor]:
+        """Training losses: cross entropy over every anchor and "not in the scene", and box terms (MSE,
+        weighted) at the positive anchor; with ``objects`` and a weight, the auxiliary losses too."""
+        features = self.image_features(images)
+        logits, deltas = self.score(features, image_index, self.encode_texts(texts))
+        grid = self._anchor_grid(features)
+        index, has_box, terms = self.targets(grid, boxes)
+        losses = {"loss_confidence": F.cross_entropy(logits, index)}
+        if objects and auxiliary_weight:
+            losses.update(self.auxiliary_losses(features, grid, objects, auxiliary_weight))
+        if has_box.any():
+            chosen = deltas[has_box.nonzero().squeeze(1), index[has_box]]
+            predicted = torch.cat([torch.sigmoid(chosen[:, :2]), chosen[:, 2:]], 1)
+            losses["loss_box"] = box_weight * F.mse_loss(predicted, terms[has_box], reduction="sum") / len(boxes)
+        else:
+            losses["loss_box"] = deltas.sum() * 0.0
+        return losses
+
+    # --- inference ------------------------------------------------------------------------------------
+    @torch.no_grad()
+    def ground_features(self, features: dict[int, Tensor], image_index: Tensor, texts: list[str],
+                        threshold: float = 0.5) -> list[GroundingResult]:
+        """One result per sentence, from image features already computed (a correction costs only this)."""
+        logits, deltas = self.score(features, image_index, self.encode_texts(texts))
+        probs = logits.softmax(1)
+        best = probs[:, :-1].argmax(1)
+        boxes = self.decode(self._anchor_grid(features)[best], deltas[torch.arange(len(texts)), best])
+        scores = (1.0 - probs[:, -1]).tolist()
+        return [GroundingResult(tuple(box), score, score >= threshold) for box, score in zip(boxes.tolist(), scores)]
+
+    def decode(self, anchors: Tensor, deltas: Tensor) -> Tensor:
+        """(N, 4) boxes from anchor rows of :meth:`_anchor_grid` and their box terms, clipped to the image."""
+        stride = anchors[:, 2]
+        cx = (anchors[:, 0] + deltas[:, 0].sigmoid()) * stride
+        cy = (anchors[:, 1] + deltas[:, 1].sigmoid()) * stride
+        w = anchors[:, 3] * deltas[:, 2].clamp(max=4).exp()
+        h = anchors[:, 4] * deltas[:, 3].clamp(max=4).exp()
+        boxes = torch.stack([cx - w / 2, cy - h / 2, cx + w / 2, cy + h / 2], 1)
+        limits = boxes.new_tensor([self.config.width, self.config.height] * 2)
+        return torch.minimum(boxes.clamp(min=0), limits)
+
+    @torch.no_grad()
+    def ground(self, images: Tensor, texts: list[str], image_index: Tensor | None = None,
+               threshold: float = 0.5) -> list[GroundingResult]:
+        """Ground each sentence in its image (``image_index``; default: sentence n in image n)."""
+        if image_index is None:
+            image_index = torch.arange(len(texts))
+        return self.ground_features(self.image_features(images), image_index.to(images.device), texts, threshold)

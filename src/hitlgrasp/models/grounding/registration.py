@@ -1,0 +1,118 @@
+"""The grounding model's entry in the task registry: ``hitlgrasp train grounding`` / ``eval grounding``."""
+
+from __future__ import annotations
+
+import random
+from pathlib import Path
+from typing import Any
+
+from hitlgrasp.models.grounding.config import GroundingRunConfig
+from hitlgrasp.paths import DEFAULT_GROUNDING_WEIGHTS
+from hitlgrasp.registry import EvalReport, EvalRequest, TaskSpec, register
+
+PHRASINGS = {"robot": ("robot",), "human": ("human",), "all": ("robot", "human")}
+
+
+def build_model(config: GroundingRunConfig) -> Any:
+    from hitlgrasp.models.grounding.model import GroundingModel
+
+    return GroundingModel(config.model)
+
+
+def training(config: GroundingRunConfig, data: Path) -> tuple[Any, Any]:
+    """The task (validating on val) and the train split with mirrored copies; the transformer's word
+    vocabulary is built here from the training descriptions when the config has none."""
+    from hitlgrasp.data.grounding_dataset import GroundingDataset
+    from hitlgrasp.language.words import Vocabulary
+    from hitlgrasp.models.grounding.training import GroundingTask
+
+    m = config.model
+    train_set = GroundingDataset(data, "train", m.width, m.height, flip=True)
+    if m.encoder == "transformer" and not m.vocabulary:
+        texts = [d.text for record in train_set.records for d in record.lvmrd.descriptions]
+        vocabulary = tuple(Vocabulary.build(texts).tokens)
+        config = config.model_copy(update={"model": m.model_copy(update={"vocabulary": vocabulary})})
+    return GroundingTask(config, GroundingDataset(data, "val", m.width, m.height)), train_set
+
+
+def eval_options() -> list[Any]:
+    import click
+
+    return [
+        click.Option(["--encoder"], type=click.Choice(["bert", "transformer"]),
+                     help="Which committed weights to score (default bert); with --checkpoint, a check."),
+        click.Option(["--phrasing"], type=click.Choice(sorted(PHRASINGS)), default="all", show_default=True,
+                     help="Which of the root's descriptions to ground (plus one absent-object sentence each)."),
+        click.Option(["--queries"], type=click.Path(dir_okay=False, path_type=Path),
+                     help='JSON lines {"image_id", "text", "subject"} (subject null: not in the scene) instead '
+                          "of the root's descriptions."),
+    ]
+
+
+def default_checkpoint(options: dict[str, Any]) -> Path:
+    return DEFAULT_GROUNDING_WEIGHTS[options.get("encoder") or "bert"]
+
+
+def _split_items(request: EvalRequest, config: GroundingRunConfig):
+    from hitlgrasp.data.grounding_dataset import GroundingDataset, absent_query
+
+    styles = PHRASINGS[request.options["phrasing"]]
+    data = GroundingDataset(request.data, request.split, config.model.width, config.model.height, styles=styles)
+    count = min(request.limit or len(data), len(data))
+    for i in range(count):
+        sample = data[i]
+        rng = random.Random(f"absent-{sample.image_id}")
+        absent = [absent_query(sample.classes, rng, style) for style in styles]
+        yield sample.image, sample.boxes, sample.queries + absent
+
+
+def _file_items(request: EvalRequest, config: GroundingRunConfig):
+    from hitlgrasp.data.grounding_dataset import grounding_sample, read_query_file
+    from hitlgrasp.data.records import SceneRecords
+
+    records = SceneRecords(request.data)
+    by_image = read_query_file(request.options["queries"], records)
+    ids = list(by_image)[: request.limit] if request.limit else list(by_image)
+    for image_id in ids:
+        sample = grounding_sample(records.record(image_id), config.model.width, config.model.height)
+        yield sample.image, sample.boxes, by_image[image_id]
+
+
+def evaluate(model: Any, config: GroundingRunConfig, request: EvalRequest) -> EvalReport:
+    from hitlgrasp.evaluation.grounding_eval import ground_outcomes, grounding_metrics
+
+    encoder, queries = request.options.get("encoder"), request.options.get("queries")
+    if encoder and config.model.encoder != encoder:
+        raise ValueError(f"this checkpoint's encoder is {config.model.encoder}, not {encoder}")
+    if queries is not None:
+        items = list(_file_items(request, config))  # read and check the whole file before any work
+        source = f"{queries}"
+    else:
+        items = _split_items(request, config)
+        source = f"{request.data} {request.split}, {request.options['phrasing']} phrasing"
+    outcomes = ground_outcomes(model, items, config.eval.batch_size, config.eval.iou, request.progress)
+    if not outcomes:
+        raise ValueError("no sentence to ground")
+    m = grounding_metrics(outcomes, config.eval.threshold)
+    lines = [f"grounding ({config.model.encoder}) on {source}: {int(m['n'])} sentences, {int(m['n_present'])} "
+             f"about an object in the scene, {int(m['n_absent'])} about one that is not; threshold "
+             f"{config.eval.threshold:.2f}",
+             f"acc@0.5 {m['acc@0.5']:.1f}  rejected_absent {m['rejected_absent']:.1f}  "
+             f"rejected_present {m['rejected_present']:.1f}"]
+    keys = ("acc@0.5", "rejected_absent", "rejected_present")
+    return EvalReport(lines, {k: round(m[k], 2) for k in keys} | {
+        "n": int(m["n"]), "n_present": int(m["n_present"]), "n_absent": int(m["n_absent"]),
+        "encoder": config.model.encoder, "threshold": config.eval.threshold,
+        "phrasing": None if queries else request.options["phrasing"], "queries": str(queries) if queries else None})
+
+
+SPEC = register(TaskSpec(
+    name="grounding",
+    summary="One-stage visual grounding of a sentence to one box (or not found), with BERT or a Transformer.",
+    config_class=GroundingRunConfig,
+    build_model=build_model,
+    training=training,
+    evaluate=evaluate,
+    default_checkpoint=default_checkpoint,
+    eval_options=eval_options,
+))

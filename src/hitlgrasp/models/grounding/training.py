@@ -1,0 +1,94 @@
+"""The grounding model as a :class:`~hitlgrasp.engine.trainer.TrainingTask`."""
+
+from __future__ import annotations
+
+import random
+from collections.abc import Iterator
+
+import torch
+from torch import Tensor, nn
+
+from hitlgrasp.data.grounding_dataset import GroundingDataset, GroundingSample, Query, absent_query
+from hitlgrasp.engine.trainer import ParameterGroup, TrainingTask
+from hitlgrasp.evaluation.grounding_eval import choose_threshold, ground_outcomes, grounding_metrics
+from hitlgrasp.models.grounding.config import GroundingRunConfig
+from hitlgrasp.models.grounding.model import GroundingModel
+from hitlgrasp.structures.scene import CLASSES
+
+VALIDATION_QUERIES = {"robot": 6, "human": 4}  # per val image, drawn once, plus one absent sentence per style
+
+
+def validation_queries(sample: GroundingSample) -> list[Query]:
+    """A fixed sample of one image's sentences for validation (the same at every validation)."""
+    rng = random.Random(f"val-{sample.image_id}")
+    chosen: list[Query] = []
+    for style, count in VALIDATION_QUERIES.items():
+        mine = [q for q in sample.queries if q.style == style]
+        chosen += rng.sample(mine, min(count, len(mine)))
+        chosen.append(absent_query(sample.classes, rng, style))
+    return chosen
+
+
+class GroundingTask(TrainingTask):
+    """Every description of every training image (robot and human phrasings, mirrored images with
+    "left" and "right" swapped), plus sentences about absent objects that must come out "not found".
+    Validation keeps the checkpoint with the best mean of acc@0.5 and absent-rejection, at the
+    threshold chosen on those same val sentences (recorded in the checkpoint's eval section)."""
+
+    name = "grounding"
+    metric = "val_score"
+
+    def __init__(self, config: GroundingRunConfig, val_set: GroundingDataset | None):
+        super().__init__(config)
+        self.val_set = val_set
+
+    def build_model(self) -> nn.Module:
+        return GroundingModel(self.config.model)
+
+    def parameter_groups(self, model: nn.Module) -> list[ParameterGroup]:
+        encoder = {id(p) for p in model.encoder_parameters()}
+        rest = [p for p in model.parameters() if p.requires_grad and id(p) not in encoder]
+        groups = [ParameterGroup("grounding", rest)]
+        if encoder:
+            groups.append(ParameterGroup("pretrained encoder", model.encoder_parameters(),
+                                         self.config.train.encoder_lr_scale))
+        return groups
+
+    def batch_loss(self, model: nn.Module, batch: list[GroundingSample],
+                   generator: torch.Generator) -> dict[str, Tensor]:
+        s = self.config.train
+        rng = random.Random(int(torch.randint(2**31 - 1, (1,), generator=generator)))
+        index, texts, boxes = [], [], []
+        for n, sample in enumerate(batch):
+            for _ in range(s.sentences_per_image):
+                if not sample.queries or rng.random() < s.absent_share:
+                    query = absent_query(sample.classes, rng, rng.choice(("robot", "human")))
+                else:
+                    query = rng.choice(sample.queries)
+                index.append(n)
+                texts.append(query.text)
+                boxes.append(None if query.subject is None else sample.boxes[query.subject])
+        images = torch.stack([sample.image for sample in batch])
+        objects = [(n, box, CLASSES.index(sample.names[i])) for n, sample in enumerate(batch)
+                   for i, box in sample.boxes.items()]
+        return model(images, torch.tensor(index), texts, boxes, s.box_loss_weight, objects, s.auxiliary_weight)
+
+    def _validation_items(self) -> Iterator[tuple[Tensor, dict[int, Tensor], list[Query]]]:
+        limit = self.config.train.validation_images
+        count = len(self.val_set) if limit is None else min(limit, len(self.val_set))
+        for i in range(count):
+            sample = self.val_set[i]
+            yield sample.image, sample.boxes, validation_queries(sample)
+
+    def validate(self, model: nn.Module) -> dict[str, float]:
+        if self.val_set is None or len(self.val_set) == 0:
+            return {}
+        outcomes = ground_outcomes(model, self._validation_items(), self.config.eval.batch_size,
+                                   self.config.eval.iou)
+        threshold = choose_threshold(outcomes)
+        m = grounding_metrics(outcomes, threshold)
+        self.config = self.config.model_copy(
+            update={"eval": self.config.eval.model_copy(update={"threshold": threshold})})
+        return {"val_score": (m["acc@0.5"] + m["rejected_absent"]) / 2, "acc@0.5": m["acc@0.5"],
+                "rejected_absent": m["rejected_absent"], "rejected_present": m["rejected_present"],
+                "threshold": threshold}

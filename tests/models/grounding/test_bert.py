@@ -1,0 +1,58 @@
+"""The grounding model with the packaged BERT: frozen or with its top layers trainable, and checkpoints
+that keep only what training changed."""
+
+from pathlib import Path
+
+import pytest
+import torch
+
+from hitlgrasp.engine.checkpoint import load_checkpoint, save_checkpoint
+from hitlgrasp.engine.trainer import build_optimizer
+from hitlgrasp.language.text_encoders import BertSentenceEncoder, TextEncoderError
+from hitlgrasp.models.grounding.model import GroundingModel
+from hitlgrasp.models.grounding.training import GroundingTask
+from tiny import tiny_grounding
+
+
+@pytest.fixture(scope="module")
+def frozen() -> GroundingModel:
+    torch.manual_seed(0)
+    return GroundingModel(tiny_grounding("bert").model)
+
+
+def test_frozen_bert_stays_out_of_the_checkpoint_and_comes_back_from_its_folder(frozen, tmp_path: Path):
+    assert frozen.text_frozen and not frozen.encoder_parameters()
+    kept = frozen.checkpoint_state()
+    assert not any(k.startswith("text_encoder.") for k in kept) and "text_proj.0.weight" in kept
+    save_checkpoint(tmp_path / "g", frozen, {})
+    torch.manual_seed(1)
+    other = GroundingModel(tiny_grounding("bert").model)
+    load_checkpoint(tmp_path / "g", other)
+    assert torch.equal(other.text_proj[0].weight, frozen.text_proj[0].weight)
+    assert torch.equal(other.text_encoder.bert.embeddings.word_embeddings.weight,
+                       frozen.text_encoder.bert.embeddings.word_embeddings.weight)
+
+
+def test_frozen_vectors_are_cached_and_equal_to_a_fresh_encoding(frozen):
+    frozen.train()
+    assert not frozen.text_encoder.training  # no dropout in a frozen encoder, so a cache is exact
+    a = frozen._sentence_vectors(["toothpaste on box", "the mug on the carton"])
+    b = frozen.text_encoder(["the mug on the carton"])
+    assert torch.allclose(a[1], b[0], atol=1e-5) and "toothpaste on box" in frozen._text_cache
+
+
+def test_fine_tuned_top_layers_train_at_their_own_rate_and_are_checkpointed():
+    config = tiny_grounding("bert", model={"bert_trainable_layers": 1}, train={"encoder_lr_scale": 0.1})
+    task = GroundingTask(config, None)
+    model = task.build_model()
+    trainable = model.encoder_parameters()
+    assert trainable and all(".layer.5." in n for n, p in model.text_encoder.bert.named_parameters()
+                             if p.requires_grad)
+    groups = build_optimizer(task, model).param_groups
+    assert [g["name"] for g in groups] == ["grounding", "pretrained encoder"] and groups[1]["lr_scale"] == 0.1
+    assert any(k.startswith("text_encoder.bert.encoder.layer.5.") for k in model.checkpoint_state())
+
+
+def test_a_folder_that_is_not_bert_is_a_clear_error(tmp_path: Path):
+    with pytest.raises(TextEncoderError, match="no config.json"):
+        BertSentenceEncoder(str(tmp_path))

@@ -1,0 +1,72 @@
+import torch
+
+from hitlgrasp.data.grounding_dataset import GroundingDataset
+from hitlgrasp.models.grounding.model import GroundingModel, coordinate_map
+from hitlgrasp.models.grounding.registration import training
+from tiny import SAMPLE_SIM, tiny_grounding
+
+
+def tiny_model(**overrides):
+    config = tiny_grounding(model={"vocabulary": ("<pad>", "<unk>", "cup", "on", "box"), **overrides})
+    torch.manual_seed(0)
+    return GroundingModel(config.model)
+
+
+def test_coordinate_map_spans_minus_one_to_one():
+    grid = coordinate_map(3, 4, torch.device("cpu"))
+    assert grid.shape == (8, 3, 4)
+    assert grid[0, 0, 0] == -1 and grid[2, 0, 3] == 1 and grid[3, 2, 0] == 1
+    assert torch.allclose(grid[6], torch.full((3, 4), 1 / 3)) and torch.allclose(grid[7], torch.full((3, 4), 1 / 4))
+
+
+def test_the_positive_anchor_is_at_the_box_centre_with_the_best_shape():
+    model = tiny_model()
+    features = model.image_features(torch.rand(1, 3, 72, 96))
+    grid = model._anchor_grid(features)
+    box = torch.tensor([40.0, 20.0, 72.0, 52.0])  # 32 x 32 at (56, 36): the anchor (32, 32) at stride 32
+    index, has_box, terms = model.targets(grid, [box, None])
+    j, i, stride, aw, ah = grid[index[0]].tolist()
+    assert (stride, aw, ah) == (32.0, 32.0, 32.0) and (j, i) == (1, 1)
+    assert index[1] == len(grid) and has_box.tolist() == [True, False]
+    decoded = model.decode(grid[index[:1]], torch.cat([torch.logit(terms[:1, :2]), terms[:1, 2:]], 1))
+    assert torch.allclose(decoded[0], box, atol=1e-3)
+
+
+def test_losses_are_finite_and_reach_every_trainable_part():
+    model = tiny_model()
+    losses = model(torch.rand(2, 3, 72, 96), torch.tensor([0, 0, 1]), ["cup on box", "box", "cup"],
+                   [torch.tensor([10.0, 10.0, 40.0, 30.0]), None, torch.tensor([50.0, 30.0, 90.0, 70.0])])
+    total = sum(losses.values())
+    assert torch.isfinite(total) and set(losses) == {"loss_confidence", "loss_box"}
+    total.backward()
+    assert model.text_encoder.embed.weight.grad.abs().sum() > 0
+    assert model.absent[0].weight.grad.abs().sum() > 0 and model.visual.stem[0].weight.grad.abs().sum() > 0
+
+
+def test_image_features_are_reused_by_every_sentence():
+    model = tiny_model().eval()
+    image = torch.rand(1, 3, 72, 96)
+    features = model.image_features(image)
+    texts = ["cup on box", "box under cup"]
+    together = model.ground_features(features, torch.zeros(2, dtype=torch.long), texts)
+    alone = [model.ground(image, [t])[0] for t in texts]
+    assert [r.box for r in together] == [r.box for r in alone]
+    assert all(0 <= r.box[0] <= r.box[2] <= 96 and 0 <= r.box[1] <= r.box[3] <= 72 for r in together)
+
+
+def test_training_builds_the_transformer_vocabulary_from_the_training_text():
+    config = tiny_grounding()
+    task, train_set = training(config, SAMPLE_SIM)
+    vocabulary = task.config.model.vocabulary
+    assert vocabulary[:2] == ("<pad>", "<unk>") and "on" in vocabulary and "parcel" not in vocabulary
+    assert len(train_set) == 2 * len(GroundingDataset(SAMPLE_SIM, "train", 96, 72))
+
+
+def test_mirrored_samples_swap_left_and_right():
+    plain, mirrored = GroundingDataset(SAMPLE_SIM, None, 96, 72, flip=True)[0], None
+    data = GroundingDataset(SAMPLE_SIM, None, 96, 72, flip=True)
+    mirrored = data[len(data) // 2]
+    for a, b in zip(plain.queries, mirrored.queries):
+        assert (" left" in a.text) == (" right" in b.text) and a.subject == b.subject
+    index = next(iter(plain.boxes))
+    assert torch.allclose(mirrored.boxes[index][[2, 0]], 96 - plain.boxes[index][[0, 2]])
