@@ -1,0 +1,42 @@
+"""What every command shares: one-line user errors, the user's own arguments, output checks."""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+from typing import NoReturn
+
+import click
+
+
+def fail(lines: list[str] | str, code: int = 1) -> NoReturn:
+    """Print a user error (one line per problem) and exit non-zero, never with a traceback."""
+    for line in [lines] if isinstance(lines, str) else lines:
+        click.echo(line, err=True)
+    sys.exit(code)
+
+
+class RecordingGroup(click.Group):
+    """The top-level group; it keeps the user's own arguments, which ``--processes`` hands to torchrun."""
+
+    def make_context(self, info_name, args, parent=None, **extra):  # type: ignore[override]
+        ctx = super().make_context(info_name, list(args), parent=parent, **extra)
+        ctx.meta["hitlgrasp.argv"] = list(args)
+        return ctx
+
+
+def user_arguments() -> list[str]:
+    return list(click.get_current_context().meta.get("hitlgrasp.argv", sys.argv[1:]))
+
+
+def ensure_writable_file(path: Path | None) -> None:
+    """Refuse an output file that could not be written, before any work is done."""
+    if path is None:
+        return
+    if path.exists() and not path.is_file():
+        fail(f"{path}: exists and is not a regular file")
+    if not path.parent.is_dir():
+        fail(f"{path}: folder {path.parent} does not exist")
+    if not os.access(path.parent, os.W_OK):
+        fail(f"{path}: folder {path.parent} is not writable")

@@ -1,0 +1,65 @@
+"""``hitlgrasp ground`` (a sentence in any image) and ``hitlgrasp export`` (weights for shipping)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from hitlgrasp.commands.common import fail
+
+
+@click.command("export")
+@click.argument("checkpoint", type=click.Path(path_type=Path))
+@click.option("--out", required=True, type=click.Path(dir_okay=False, path_type=Path),
+              help="Stem of the exported files (OUT.safetensors, OUT.json).")
+@click.option("--full-precision", is_flag=True, help="Keep 32-bit floats (default: half precision).")
+@click.option("--force", is_flag=True, help="Overwrite OUT when it exists.")
+def export_command(checkpoint: Path, out: Path, full_precision: bool, force: bool) -> None:
+    """Write a checkpoint's weights for shipping: no optimizer or RNG state, half precision by default."""
+    from hitlgrasp.engine.checkpoint import CheckpointError, export_weights, paths
+    from hitlgrasp.registry import checkpoint_config
+
+    try:
+        _, _, stem = checkpoint_config(checkpoint)  # a checkpoint of a registered task, with a usable config
+        if any(p.exists() for p in paths(out)) and not force:
+            fail(f"{out} exists; pass --force to overwrite it")
+        written = export_weights(stem, out, half=not full_precision)
+    except CheckpointError as err:
+        fail(str(err))
+    click.echo(f"wrote {written} ({written.stat().st_size / 1e6:.1f} MB) and {paths(out)[1]}")
+
+
+@click.command("ground")
+@click.argument("image", type=click.Path(path_type=Path))
+@click.argument("text")
+@click.option("--encoder", type=click.Choice(["bert", "transformer"]), default="bert", show_default=True,
+              help="Which committed grounding weights to use.")
+@click.option("--checkpoint", type=click.Path(path_type=Path), help="A grounding checkpoint instead.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+def ground_command(image: Path, text: str, encoder: str, checkpoint: Path | None, as_json: bool) -> None:
+    """Find the object a sentence means in IMAGE (any image file), or say it is not there."""
+    import json
+
+    from hitlgrasp.engine.checkpoint import CheckpointError
+    from hitlgrasp.language.sentences import SentenceError, check_sentence
+    from hitlgrasp.language.text_encoders import TextEncoderError
+    from hitlgrasp.models.grounding.inference import ImageError, ground_image, read_image
+    from hitlgrasp.paths import DEFAULT_GROUNDING_WEIGHTS
+    from hitlgrasp.registry import load
+
+    try:
+        check_sentence(text)
+        picture = read_image(image)
+        loaded = load(checkpoint or DEFAULT_GROUNDING_WEIGHTS[encoder])
+        if loaded.spec.name != "grounding":
+            fail(f"{checkpoint} is a {loaded.spec.name} checkpoint, not grounding")
+        answer = ground_image(loaded.model, picture, text, loaded.config.eval.threshold)
+    except (SentenceError, ImageError, CheckpointError, TextEncoderError) as err:
+        fail(str(err))
+    if as_json:
+        click.echo(json.dumps(answer))
+    elif answer["found"]:
+        click.echo(f"found: box {answer['box']} (score {answer['score']:.2f})")
+    else:
+        click.echo(f"not found: {answer['reason']} (score {answer['score']:.2f})")
