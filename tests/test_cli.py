@@ -42,9 +42,51 @@ def test_build_lvmrd_and_show(vmrd_root: Path, tmp_path: Path):
 
 def test_build_in_place_refused(vmrd_root: Path):
     result = run("data", "build-lvmrd", vmrd_root, "--out", vmrd_root)
+    assert result.exit_code == 1 and "not empty" in result.output
+    result = run("data", "build-lvmrd", vmrd_root, "--out", vmrd_root, "--overwrite")
     assert result.exit_code == 1 and "must differ" in result.output
 
 
 def test_show_unknown_id(vmrd_root: Path, tmp_path: Path):
     result = run("data", "show", vmrd_root, "99999", "--out", tmp_path / "x.png")
     assert result.exit_code == 1 and "99999" in result.output
+
+
+def test_an_internal_error_is_one_line_with_its_own_exit_code(monkeypatch, vmrd_root: Path):
+    import hitlgrasp.data.validate as validate
+
+    def broken(root):
+        raise RuntimeError("something nobody expected\nsecond line")
+
+    monkeypatch.setattr(validate, "validate_root", broken)
+    result = run("data", "validate", vmrd_root)
+    assert result.exit_code == 3 and "Traceback" not in result.output
+    assert result.output.strip().splitlines() == [
+        "internal error: RuntimeError: something nobody expected (this is a bug; rerun with --debug for the traceback)"]
+    result = CliRunner().invoke(main, ["--debug", "data", "validate", str(vmrd_root)])
+    assert isinstance(result.exception, RuntimeError)
+
+
+def test_usage_errors_exit_with_two():
+    assert run("data", "validate").exit_code == 2
+    assert run("nonsense").exit_code == 2
+
+
+def test_commands_never_write_into_data_they_did_not_make(vmrd_root: Path, tmp_path: Path):
+    image = vmrd_root / "JPEGImages" / "00001.jpg"
+    before = image.read_bytes()
+    result = run("data", "show", vmrd_root, "00001", "--out", image)
+    assert result.exit_code == 1 and "inside the dataset" in result.output
+    assert image.read_bytes() == before
+    existing = tmp_path / "mine.png"
+    existing.write_bytes(b"keep")
+    assert run("data", "show", vmrd_root, "00001", "--out", existing).exit_code == 1
+    assert existing.read_bytes() == b"keep"
+    assert run("data", "show", vmrd_root, "00001", "--out", existing, "--force").exit_code == 0
+    taken = tmp_path / "taken"
+    taken.mkdir()
+    (taken / "notes.txt").write_text("mine")
+    result = run("data", "build-lvmrd", vmrd_root, "--out", taken)
+    assert result.exit_code == 1 and "--overwrite" in result.output
+    assert sorted(p.name for p in taken.iterdir()) == ["notes.txt"]
+    assert run("data", "build-lvmrd", vmrd_root, "--out", taken, "--overwrite").exit_code == 0

@@ -75,7 +75,7 @@ def test_ground_any_image_file(trained: Path, tmp_path: Path):
 
 
 @pytest.mark.parametrize(("image", "text", "words"), [
-    ("scene.png", "", "empty"), ("scene.png", "x" * 10_000, "characters"), ("missing.png", "the cup", "not a readable"),
+    ("scene.png", "", "empty"), ("scene.png", "x" * 10_000, "characters"), ("missing.png", "the cup", "missing image"),
     ("corrupt.png", "the cup", "corrupt"), ("scene.png", "?!", "no words"),
 ])
 def test_ground_refuses_what_it_cannot_read(trained: Path, tmp_path: Path, image: str, text: str, words: str):

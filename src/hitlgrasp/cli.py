@@ -14,8 +14,14 @@ from hitlgrasp.commands.tasks import evaluate, train
 
 @click.group(cls=RecordingGroup)
 @click.version_option(package_name="hitlgrasp")
-def main() -> None:
-    """Human-in-the-loop robotic grasping with a language scene representation."""
+@click.option("--debug", is_flag=True, help="Show the traceback of an internal error.")
+@click.pass_context
+def main(ctx: click.Context, debug: bool) -> None:
+    """Human-in-the-loop robotic grasping with a language scene representation.
+
+    Exit codes: 0 done, 1 the input has problems (each listed on its own line), 2 usage, 3 an internal error.
+    """
+    ctx.meta["hitlgrasp.debug"] = debug
 
 
 for command in (data, train, evaluate, ground_command, export_command):

@@ -17,13 +17,32 @@ def fail(lines: list[str] | str, code: int = 1) -> NoReturn:
     sys.exit(code)
 
 
+# exit codes: 0 done, 1 the input has problems (fail), 2 usage (click), 3 an internal error (a bug)
+INTERNAL_ERROR = 3
+
+
 class RecordingGroup(click.Group):
-    """The top-level group; it keeps the user's own arguments, which ``--processes`` hands to torchrun."""
+    """The top-level group. It keeps the user's own arguments, which ``--processes`` hands to torchrun,
+    and is the last line of defence: an unexpected error ends in one line and exit code 3 (``--debug``
+    or HITLGRASP_DEBUG=1 shows the traceback instead)."""
 
     def make_context(self, info_name, args, parent=None, **extra):  # type: ignore[override]
         ctx = super().make_context(info_name, list(args), parent=parent, **extra)
         ctx.meta["hitlgrasp.argv"] = list(args)
         return ctx
+
+    def invoke(self, ctx: click.Context):
+        try:
+            return super().invoke(ctx)
+        except (click.exceptions.Exit, click.ClickException, click.Abort, SystemExit, KeyboardInterrupt):
+            raise
+        except Exception as err:
+            if ctx.meta.get("hitlgrasp.debug") or os.environ.get("HITLGRASP_DEBUG"):
+                raise
+            message = (str(err).splitlines() or [""])[0][:300]
+            click.echo(f"internal error: {type(err).__name__}: {message} (this is a bug; rerun with --debug "
+                       f"for the traceback)", err=True)
+            ctx.exit(INTERNAL_ERROR)
 
 
 def user_arguments() -> list[str]:

@@ -19,10 +19,13 @@ def data() -> None:
 @click.argument("vmrd_root", type=click.Path(exists=True, file_okay=False, path_type=Path))
 @click.option("--out", required=True, type=click.Path(file_okay=False, path_type=Path))
 @click.option("--seed", default=0, show_default=True, help="Seeds the splits and the human phrasings.")
-def build_lvmrd_command(vmrd_root: Path, out: Path, seed: int) -> None:
+@click.option("--overwrite", is_flag=True, help="Write into --out even though it already holds files.")
+def build_lvmrd_command(vmrd_root: Path, out: Path, seed: int, overwrite: bool) -> None:
     """Turn a VMRD root into L-VMRD (scene graph, surface, descriptions, splits)."""
     from hitlgrasp.data.build import build_lvmrd_root
 
+    if out.exists() and (not out.is_dir() or any(out.iterdir())) and not overwrite:
+        fail(f"{out} already exists and is not empty; use another --out, or --overwrite to write into it")
     try:
         report = build_lvmrd_root(vmrd_root, out, seed)
     except DatasetError as err:
@@ -110,8 +113,14 @@ def validate_command(root: Path) -> None:
 @click.argument("root", type=click.Path(exists=True, file_okay=False, path_type=Path))
 @click.argument("image_id")
 @click.option("--out", required=True, type=click.Path(dir_okay=False, path_type=Path))
-def show_command(root: Path, image_id: str, out: Path) -> None:
+@click.option("--force", is_flag=True, help="Overwrite --out when it exists (never a file inside ROOT).")
+def show_command(root: Path, image_id: str, out: Path, force: bool) -> None:
     """Draw boxes, classes, relations and grasp rectangles of one image."""
+    if out.resolve().is_relative_to(root.resolve()):
+        fail(f"{out} is inside the dataset {root}; write the drawing elsewhere")
+    if out.exists() and not force:
+        fail(f"{out} exists; pass --force to overwrite it")
+    ensure_writable_file(out)
     from hitlgrasp.data.draw import save_render
     from hitlgrasp.data.lvmrd import lvmrd_path, read_lvmrd
     from hitlgrasp.data.vmrd import image_path, read_scene
@@ -122,7 +131,10 @@ def show_command(root: Path, image_id: str, out: Path) -> None:
         fail([str(p) for p in err.problems])
     except FileNotFoundError:
         fail(f"{root}: no image {image_id!r}")
-    lvmrd = read_lvmrd(root, image_id) if lvmrd_path(root, image_id).exists() else None
+    try:
+        lvmrd = read_lvmrd(root, image_id) if lvmrd_path(root, image_id).exists() else None
+    except ValueError as err:
+        fail(f"{lvmrd_path(root, image_id)}: malformed L-VMRD file ({err})")
     if lvmrd is None:
         from hitlgrasp.data.lvmrd import build_lvmrd
 

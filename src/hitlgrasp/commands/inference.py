@@ -41,10 +41,11 @@ def ground_command(image: Path, text: str, encoder: str, checkpoint: Path | None
     """Find the object a sentence means in IMAGE (any image file), or say it is not there."""
     import json
 
+    from hitlgrasp.data.images import ImageError, read_image
     from hitlgrasp.engine.checkpoint import CheckpointError
     from hitlgrasp.language.sentences import SentenceError, check_sentence
     from hitlgrasp.language.text_encoders import TextEncoderError
-    from hitlgrasp.models.grounding.inference import ImageError, ground_image, read_image
+    from hitlgrasp.models.grounding.inference import ground_image
     from hitlgrasp.paths import DEFAULT_GROUNDING_WEIGHTS
     from hitlgrasp.registry import load
 

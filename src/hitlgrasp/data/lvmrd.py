@@ -17,7 +17,7 @@ from hitlgrasp.data.scene_graph import (
     collision_free_objects,
     grasp_surface,
 )
-from hitlgrasp.files import atomic_write_text
+from hitlgrasp.files import atomic_write_text, read_limited_text
 from hitlgrasp.language.grammar import human_phrasing, robot_phrasings
 from hitlgrasp.structures.scene import Scene
 
@@ -63,18 +63,67 @@ class LvmrdAnnotation:
         }
 
     @classmethod
-    def from_json(cls, data: dict) -> LvmrdAnnotation:
-        graph = data["scene_graph"]
+    def from_json(cls, data: object) -> LvmrdAnnotation:
+        """Strict: every field of the JSON type the schema (docs/lvmrd.md) says; ValueError names the field."""
+        top = _field(data, dict, "file")
+        graph = _field(top.get("scene_graph"), dict, "scene_graph")
+        free = _field(top.get("collision_free"), list, "collision_free")
+        surface = _field(top.get("surface"), list, "surface")
+        descriptions = _field(top.get("descriptions"), list, "descriptions")
         return cls(
-            image_id=str(data["image_id"]),
-            graph=SceneGraph(
-                frozenset((int(a), int(b)) for a, b in graph["on"]),
-                frozenset((int(a), int(b)) for a, b in graph["left"]),
-            ),
-            collision_free=[int(i) for i in data["collision_free"]],
-            surface=[bool(s) for s in data["surface"]],
-            descriptions=[Description(**d) for d in data["descriptions"]],
+            image_id=_field(top.get("image_id"), str, "image_id"),
+            graph=SceneGraph(_pairs(graph.get("on"), "scene_graph/on"), _pairs(graph.get("left"), "scene_graph/left")),
+            collision_free=[_index(i, "collision_free") for i in free],
+            surface=[_field(v, bool, "surface") for v in surface],
+            descriptions=[_description(d, n) for n, d in enumerate(descriptions)],
         )
+
+
+STYLES = ("robot", "human")
+
+
+def _field(value: object, kind: type, where: str):
+    """``value`` when it is of JSON type ``kind`` (a bool is not an int here); ValueError naming ``where``."""
+    if not isinstance(value, kind) or (kind is not bool and isinstance(value, bool)):
+        shown = json.dumps(value)[:40] if _jsonable(value) else repr(value)[:40]
+        raise ValueError(f"{where}: expected {kind.__name__}, got {shown}")
+    return value
+
+
+def _jsonable(value: object) -> bool:
+    try:
+        json.dumps(value)
+    except (TypeError, ValueError):
+        return False
+    return True
+
+
+def _index(value: object, where: str) -> int:
+    return _field(value, int, where)
+
+
+def _pairs(value: object, where: str) -> frozenset[tuple[int, int]]:
+    pairs = []
+    for pair in _field(value, list, where):
+        if not isinstance(pair, list) or len(pair) != 2:
+            raise ValueError(f"{where}: expected pairs [a, b] of object indices")
+        pairs.append((_index(pair[0], where), _index(pair[1], where)))
+    return frozenset(pairs)
+
+
+def _description(value: object, n: int) -> Description:
+    where = f"descriptions[{n}]"
+    d = _field(value, dict, where)
+    unknown = set(d) - {"subject", "relation", "object", "text", "style", "grasp"}
+    if unknown:
+        raise ValueError(f"{where}: unknown keys {', '.join(sorted(unknown))}")
+    style = _field(d.get("style", "robot"), str, f"{where}/style")
+    if style not in STYLES:
+        raise ValueError(f"{where}/style: unknown style {style!r}")
+    return Description(_index(d.get("subject"), f"{where}/subject"),
+                       _field(d.get("relation"), str, f"{where}/relation"),
+                       _index(d.get("object"), f"{where}/object"), _field(d.get("text"), str, f"{where}/text"),
+                       style, _field(d.get("grasp", False), bool, f"{where}/grasp"))
 
 
 def ordered_facts(scene: Scene, graph: SceneGraph) -> list[tuple[int, str, int]]:
@@ -127,5 +176,14 @@ def write_lvmrd(annotation: LvmrdAnnotation, root: Path) -> Path:
     return atomic_write_text(lvmrd_path(root, annotation.image_id), json.dumps(annotation.to_json(), indent=1))
 
 
+MAX_LVMRD_BYTES = 32 << 20
+
+
 def read_lvmrd(root: Path, image_id: str) -> LvmrdAnnotation:
-    return LvmrdAnnotation.from_json(json.loads(lvmrd_path(root, image_id).read_text()))
+    """ValueError (UnreadableFile among them) names what is wrong with the file."""
+    text = read_limited_text(lvmrd_path(root, image_id), MAX_LVMRD_BYTES)
+    try:
+        data = json.loads(text)
+    except RecursionError:
+        raise ValueError("JSON nested too deeply") from None
+    return LvmrdAnnotation.from_json(data)

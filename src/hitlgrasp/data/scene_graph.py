@@ -38,12 +38,22 @@ class SceneGraph:
 
 
 def transitive_closure(pairs: set[tuple[int, int]]) -> set[tuple[int, int]]:
+    """``pairs`` plus (a, d) for every d reachable from a != d: a search from each object, so the time grows
+    with objects x pairs, not with a power of the stack's height."""
+    below: dict[int, list[int]] = {}
+    for upper, lower in pairs:
+        below.setdefault(upper, []).append(lower)
     closed = set(pairs)
-    while True:
-        extra = {(a, d) for a, b in closed for c, d in closed if b == c and a != d} - closed
-        if not extra:
-            return closed
-        closed |= extra
+    for start in below:
+        seen, todo = set(), list(below[start])
+        while todo:
+            node = todo.pop()
+            if node in seen:
+                continue
+            seen.add(node)
+            todo.extend(below.get(node, ()))
+        closed.update((start, d) for d in seen if d != start)
+    return closed
 
 
 def build_scene_graph(scene: Scene) -> SceneGraph:

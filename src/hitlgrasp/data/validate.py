@@ -3,16 +3,20 @@
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from PIL import Image
-
-from hitlgrasp.data.lvmrd import LvmrdAnnotation, lvmrd_path
-from hitlgrasp.data.scene_graph import RELATIONS
+from hitlgrasp.data.images import ImageError, read_image
+from hitlgrasp.data.lvmrd import LVMRD, lvmrd_path, read_lvmrd
+from hitlgrasp.data.scene_graph import RELATIONS, build_scene_graph, collision_free_objects
 from hitlgrasp.data.vmrd import (
     ANNOTATIONS,
+    DEPTH,
     IMAGE_SETS,
+    MAX_SPLIT_BYTES,
+    META,
+    SEGMENTATION,
     DatasetError,
     Problem,
     grasp_path,
@@ -20,7 +24,10 @@ from hitlgrasp.data.vmrd import (
     list_image_ids,
     read_scene,
 )
+from hitlgrasp.files import UnreadableFile, read_limited_text
 from hitlgrasp.structures.scene import Scene, find_cycle, rests_on_pairs
+
+MAX_META_BYTES = 4 << 20
 
 
 @dataclass
@@ -42,15 +49,10 @@ class ValidationReport:
 
 def _check_image(root: Path, scene: Scene) -> list[Problem]:
     path = image_path(root, scene.image_id)
-    if not path.exists():
-        return [Problem(str(path), "image", "missing image")]
     try:
-        with Image.open(path) as img:
-            img.verify()
-        with Image.open(path) as img:
-            size = img.size
-    except (OSError, SyntaxError, ValueError) as err:
-        return [Problem(str(path), "image", f"corrupt or unreadable image ({err})")]
+        size = read_image(path, mode=None).size
+    except ImageError as err:
+        return [Problem(str(path), "image", str(err).removeprefix(f"{path}: "))]
     if size != (scene.width, scene.height):
         return [Problem(str(path), "image", f"size {size[0]}x{size[1]} differs from the annotation's "
                                             f"{scene.width}x{scene.height}")]
@@ -82,18 +84,28 @@ def check_scene(root: Path, scene: Scene) -> list[Problem]:
     for n, label in enumerate(scene.grasps, start=1):
         if label.object_index not in indices:
             problems.append(Problem(gfile, f"line {n}", f"grasp names unknown object index {label.object_index}"))
+        corners = label.grasp.corners()
+        xs, ys = corners[:, 0], corners[:, 1]
+        # a rectangle may reach past the border, but not by more than half the image
+        if (xs.min() < -scene.width / 2 or xs.max() > 1.5 * scene.width or ys.min() < -scene.height / 2
+                or ys.max() > 1.5 * scene.height):
+            problems.append(Problem(gfile, f"line {n}", f"grasp rectangle lies far outside the "
+                                                        f"{scene.width}x{scene.height} image"))
     return problems
 
 
-def check_lvmrd(path: Path, scene: Scene) -> tuple[list[Problem], int]:
-    """Problems in one L-VMRD JSON file and its number of descriptions."""
+def check_lvmrd(root: Path, scene: Scene) -> tuple[list[Problem], int]:
+    """Problems in one L-VMRD JSON file and its number of descriptions: types, then agreement with the scene."""
+    path = lvmrd_path(root, scene.image_id)
     file = str(path)
     try:
-        annotation = LvmrdAnnotation.from_json(json.loads(path.read_text()))
-    except (OSError, ValueError, KeyError, TypeError) as err:
-        return [Problem(file, "json", f"malformed L-VMRD file ({type(err).__name__}: {err})")], 0
+        annotation = read_lvmrd(root, scene.image_id)
+    except ValueError as err:  # UnreadableFile, bad JSON, a wrongly typed field
+        return [Problem(file, "json", f"malformed L-VMRD file ({err})")], 0
     problems = []
     indices = {o.index for o in scene.objects}
+    if annotation.image_id != scene.image_id:
+        problems.append(Problem(file, "image_id", f"{annotation.image_id!r} is another image's id"))
     if len(annotation.surface) != len(scene.grasps):
         problems.append(Problem(file, "surface", f"{len(annotation.surface)} labels for {len(scene.grasps)} grasps"))
     for n, d in enumerate(annotation.descriptions):
@@ -104,7 +116,35 @@ def check_lvmrd(path: Path, scene: Scene) -> tuple[list[Problem], int]:
     for pair in (*annotation.graph.on, *annotation.graph.left):
         if not set(pair) <= indices:
             problems.append(Problem(file, "scene_graph", f"pair {list(pair)} names an unknown object index"))
+        elif pair[0] == pair[1]:
+            problems.append(Problem(file, "scene_graph", f"object {pair[0]} is related to itself"))
+    if not problems:
+        expected = collision_free_objects(scene, build_scene_graph(scene))
+        if sorted(annotation.collision_free) != expected:
+            problems.append(Problem(file, "collision_free", f"{sorted(annotation.collision_free)} disagrees with "
+                                                            f"the relationship tree, which gives {expected}"))
     return problems, len(annotation.descriptions)
+
+
+def check_generated_files(root: Path, scene: Scene) -> list[Problem]:
+    """A generated root's depth, segmentation and meta files: present, readable, of the image's size."""
+    problems = []
+    for folder in (DEPTH, SEGMENTATION):
+        path = Path(root) / folder / f"{scene.image_id}.png"
+        try:
+            size = read_image(path, mode=None).size
+        except ImageError as err:
+            problems.append(Problem(str(path), folder.lower(), str(err).removeprefix(f"{path}: ")))
+            continue
+        if size != (scene.width, scene.height):
+            problems.append(Problem(str(path), folder.lower(), f"size {size[0]}x{size[1]} differs from the image's"))
+    meta = Path(root) / META / f"{scene.image_id}.json"
+    try:
+        if not isinstance(json.loads(read_limited_text(meta, MAX_META_BYTES)), dict):
+            problems.append(Problem(str(meta), "meta", "not a JSON object"))
+    except (UnreadableFile, json.JSONDecodeError, RecursionError) as err:
+        problems.append(Problem(str(meta), "meta", f"unreadable ({err})"))
+    return problems
 
 
 def validate_root(root: Path) -> ValidationReport:
@@ -113,7 +153,13 @@ def validate_root(root: Path) -> ValidationReport:
     if not (root / ANNOTATIONS).is_dir():
         report.problems.append(Problem(str(root), ANNOTATIONS, "folder is missing: not a VMRD root"))
         return report
-    ids = list_image_ids(root)
+    try:
+        ids = list_image_ids(root)
+    except OSError as err:
+        report.problems.append(Problem(str(root / ANNOTATIONS), "folder", f"cannot list ({err.strerror})"))
+        return report
+    generated = (root / META).is_dir()  # written by `hitlgrasp data generate`, with depth and segmentation
+    lvmrd_root = os.path.lexists(root / LVMRD)
     for image_id in ids:
         try:
             scene = read_scene(root, image_id)
@@ -124,14 +170,20 @@ def validate_root(root: Path) -> ValidationReport:
         report.objects += len(scene.objects)
         report.grasps += len(scene.grasps)
         report.problems.extend(check_scene(root, scene))
-        lvmrd = lvmrd_path(root, image_id)
-        if lvmrd.exists():
-            problems, count = check_lvmrd(lvmrd, scene)
+        if lvmrd_root:  # an L-VMRD root: every image has its record, even one that is a broken link
+            problems, count = check_lvmrd(root, scene)
             report.problems.extend(problems)
             report.descriptions += count
+        if generated:
+            report.problems.extend(check_generated_files(root, scene))
     known = set(ids)
     for split_file in sorted((root / IMAGE_SETS).glob("*.txt")):
-        for n, line in enumerate(split_file.read_text().splitlines(), start=1):
+        try:
+            lines = read_limited_text(split_file, MAX_SPLIT_BYTES).splitlines()
+        except UnreadableFile as err:
+            report.problems.append(Problem(str(split_file), "split", str(err)))
+            continue
+        for n, line in enumerate(lines, start=1):
             if line.strip() and line.strip() not in known:
                 report.problems.append(Problem(str(split_file), f"line {n}", f"unknown image id {line.strip()!r}"))
     return report

@@ -11,6 +11,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
+from hitlgrasp.files import UnreadableFile, read_limited, read_limited_text
 from hitlgrasp.structures.grasp import Grasp
 from hitlgrasp.structures.scene import GraspLabel, Scene, SceneObject, canonical_class
 
@@ -19,6 +20,11 @@ GRASPS = "Grasps"
 IMAGES = "JPEGImages"
 IMAGE_SETS = Path("ImageSets") / "Main"
 SPLITS = ("train", "val", "test")
+DEPTH, SEGMENTATION, META = "Depth", "Segmentation", "Meta"  # generated roots only (docs/lvmrd.md)
+MAX_OBJECTS = 100  # VMRD scenes hold a handful; more is a broken file, and the scene graph grows with its square
+MAX_ANNOTATION_BYTES = 4 << 20
+MAX_GRASP_BYTES = 16 << 20
+MAX_SPLIT_BYTES = 16 << 20
 
 
 @dataclass(frozen=True)
@@ -59,9 +65,12 @@ def list_image_ids(root: Path, split: str | None = None) -> list[str]:
     if split in (None, "all"):
         return sorted(p.stem for p in (root / ANNOTATIONS).glob("*.xml"))
     split_file = root / IMAGE_SETS / f"{split}.txt"
-    if not split_file.exists():
-        raise DatasetError([Problem(str(split_file), "split", "split file is missing")])
-    return [line.strip() for line in split_file.read_text().splitlines() if line.strip()]
+    try:
+        text = read_limited_text(split_file, MAX_SPLIT_BYTES)
+    except UnreadableFile as err:
+        message = "split file is missing" if err.missing else f"split file: {err}"
+        raise DatasetError([Problem(str(split_file), "split", message)]) from None
+    return [line.strip() for line in text.splitlines() if line.strip()]
 
 
 def _number(text: str | None, file: str, field: str, problems: list[Problem]) -> float | None:
@@ -76,14 +85,25 @@ def _number(text: str | None, file: str, field: str, problems: list[Problem]) ->
     return value
 
 
+def _integer(text: str | None, file: str, field: str, problems: list[Problem]) -> int | None:
+    """A whole number ("3", "3.0"); "3.5" is a problem, not 3."""
+    value = _number(text, file, field, problems)
+    if value is None:
+        return None
+    if value != int(value):
+        problems.append(Problem(file, field, f"not a whole number: {text!r}"))
+        return None
+    return int(value)
+
+
 def _index_list(node: ET.Element | None, file: str, field: str, problems: list[Problem]) -> tuple[int, ...]:
     if node is None:
         return ()
     values = []
     for num in node.findall("num"):
-        value = _number(num.text, file, field, problems)
+        value = _integer(num.text, file, field, problems)
         if value is not None:
-            values.append(int(value))
+            values.append(value)
     return tuple(values)
 
 
@@ -92,24 +112,29 @@ def parse_annotation(path: Path) -> tuple[str, int, int, list[SceneObject]]:
     file = str(path)
     problems: list[Problem] = []
     try:
-        root = ET.parse(path).getroot()
-    except ET.ParseError as err:
-        raise DatasetError([Problem(file, "xml", f"malformed XML ({err})")]) from None
-    except OSError as err:
-        raise DatasetError([Problem(file, "xml", f"cannot read ({err.strerror})")]) from None
+        root = ET.fromstring(read_limited(path, MAX_ANNOTATION_BYTES))
+    except UnreadableFile as err:
+        raise DatasetError([Problem(file, "xml", str(err))]) from None
+    except (ET.ParseError, ValueError, LookupError, RecursionError) as err:
+        raise DatasetError([Problem(file, "xml", f"malformed XML ({type(err).__name__}: {err})")]) from None
     filename = (root.findtext("filename") or "").strip()
     size = root.find("size")
-    width = _number(size.findtext("width") if size is not None else None, file, "size/width", problems)
-    height = _number(size.findtext("height") if size is not None else None, file, "size/height", problems)
+    width = _integer(size.findtext("width") if size is not None else None, file, "size/width", problems)
+    height = _integer(size.findtext("height") if size is not None else None, file, "size/height", problems)
+    if width is not None and height is not None and not (1 <= width <= 20000 and 1 <= height <= 20000):
+        problems.append(Problem(file, "size", f"{width}x{height} is not an image size"))
     objects: list[SceneObject] = []
-    for n, node in enumerate(root.findall("object")):
+    nodes = root.findall("object")
+    if len(nodes) > MAX_OBJECTS:
+        raise DatasetError([Problem(file, "object", f"{len(nodes)} objects; a scene holds at most {MAX_OBJECTS}")])
+    for n, node in enumerate(nodes):
         where = f"object[{n}]"
         try:
             name = canonical_class(node.findtext("name") or "")
         except ValueError as err:
             problems.append(Problem(file, f"{where}/name", str(err)))
             continue
-        index = _number(node.findtext("index"), file, f"{where}/index", problems)
+        index = _integer(node.findtext("index"), file, f"{where}/index", problems)
         box_node = node.find("bndbox")
         if box_node is None:
             problems.append(Problem(file, f"{where}/bndbox", "missing"))
@@ -118,25 +143,28 @@ def parse_annotation(path: Path) -> tuple[str, int, int, list[SceneObject]]:
                   for k in ("xmin", "ymin", "xmax", "ymax")]
         fathers = _index_list(node.find("father"), file, f"{where}/father", problems)
         children = _index_list(node.find("children"), file, f"{where}/children", problems)
-        difficult = _number(node.findtext("difficult") or "0", file, f"{where}/difficult", problems)
+        difficult = _integer(node.findtext("difficult") or "0", file, f"{where}/difficult", problems)
         if index is None or None in coords or difficult is None:
             continue
         x1, y1, x2, y2 = (c - 1 for c in coords)  # 1-based in the file
-        objects.append(SceneObject(int(index), name, (x1, y1, x2, y2), fathers, children, int(difficult)))
+        objects.append(SceneObject(index, name, (x1, y1, x2, y2), fathers, children, difficult))
     if problems:
         raise DatasetError(problems)
-    return filename, int(width), int(height), objects
+    return filename, width, height, objects
 
 
-def parse_grasps(path: Path) -> list[GraspLabel]:
-    """Grasp lines ``x1 y1 ... x4 y4 <object index> <token>``; DatasetError lists each bad line."""
+def parse_grasps(path: Path, missing_ok: bool = False) -> list[GraspLabel]:
+    """Grasp lines ``x1 y1 ... x4 y4 <object index> <token>``; DatasetError lists each bad line. A missing
+    file is no grasps when ``missing_ok`` (VMRD leaves it out for images without any)."""
     file = str(path)
     problems: list[Problem] = []
     labels: list[GraspLabel] = []
     try:
-        lines = path.read_text().splitlines()
-    except (OSError, UnicodeDecodeError) as err:
-        raise DatasetError([Problem(file, "file", f"cannot read ({err})")]) from None
+        lines = read_limited_text(path, MAX_GRASP_BYTES).splitlines()
+    except UnreadableFile as err:
+        if err.missing and missing_ok:
+            return []
+        raise DatasetError([Problem(file, "file", str(err))]) from None
     for n, line in enumerate(lines, start=1):
         fields = line.split()
         if not fields:
@@ -145,7 +173,8 @@ def parse_grasps(path: Path) -> list[GraspLabel]:
         if len(fields) not in (9, 10):
             problems.append(Problem(file, where, f"expected 10 fields, got {len(fields)}"))
             continue
-        values = [_number(v, file, f"{where} field {i + 1}", problems) for i, v in enumerate(fields[:9])]
+        values = [_number(v, file, f"{where} field {i + 1}", problems) for i, v in enumerate(fields[:8])]
+        values.append(_integer(fields[8], file, f"{where} field 9", problems))
         if None in values:
             continue
         try:
@@ -163,8 +192,7 @@ def parse_grasps(path: Path) -> list[GraspLabel]:
 def read_scene(root: Path, image_id: str) -> Scene:
     """One VMRD image's annotation and grasps (the image itself is read by the caller)."""
     filename, width, height, objects = parse_annotation(annotation_path(root, image_id))
-    gpath = grasp_path(root, image_id)
-    grasps = parse_grasps(gpath) if gpath.exists() else []
+    grasps = parse_grasps(grasp_path(root, image_id), missing_ok=True)
     return Scene(image_id, width, height, objects, grasps, filename or f"{image_id}.jpg")
 
 

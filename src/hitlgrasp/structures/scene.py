@@ -109,25 +109,22 @@ def find_cycle(pairs: set[tuple[int, int]]) -> list[int] | None:
     graph: dict[int, list[int]] = {}
     for upper, lower in pairs:
         graph.setdefault(upper, []).append(lower)
-    state: dict[int, int] = {}  # 1 = on the stack, 2 = done
-
-    def visit(node: int, path: list[int]) -> list[int] | None:
-        state[node] = 1
-        path.append(node)
-        for nxt in graph.get(node, []):
-            if state.get(nxt) == 1:
-                return path[path.index(nxt):] + [nxt]
-            if nxt not in state:
-                found = visit(nxt, path)
-                if found:
-                    return found
-        path.pop()
-        state[node] = 2
-        return None
-
+    state: dict[int, int] = {}  # 1 = on the path, 2 = done
     for start in sorted(graph):
-        if start not in state:
-            found = visit(start, [])
-            if found:
-                return found
+        if start in state:
+            continue
+        # depth first without recursion, so that a stack of thousands of objects cannot overflow Python's
+        path, branches = [start], [iter(graph.get(start, []))]
+        state[start] = 1
+        while branches:
+            nxt = next(branches[-1], None)
+            if nxt is None:
+                state[path.pop()] = 2
+                branches.pop()
+            elif state.get(nxt) == 1:
+                return path[path.index(nxt):] + [nxt]
+            elif nxt not in state:
+                state[nxt] = 1
+                path.append(nxt)
+                branches.append(iter(graph.get(nxt, [])))
     return None

@@ -88,3 +88,24 @@ def test_resume_into_a_folder_of_other_scenes_is_refused(generated: Path):
         run(generated, domain="real")
     with pytest.raises(ValueError, match="seed 5"):
         run(generated, seed=9)
+
+
+def tree_snapshot(root: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(root)): p.read_bytes() for p in root.rglob("*") if p.is_file()}
+
+
+def test_generating_into_a_root_it_did_not_make_changes_nothing(vmrd_root: Path):
+    before = tree_snapshot(vmrd_root)
+    with pytest.raises(ValueError, match="did not generate"):
+        run(vmrd_root)
+    assert tree_snapshot(vmrd_root) == before
+
+
+def test_resuming_with_fewer_scenes_would_drop_ids_and_is_refused(generated: Path, tmp_path: Path):
+    before = tree_snapshot(generated)
+    with pytest.raises(ValueError, match="beyond --scenes 2"):
+        run(generated, scenes=2)
+    assert tree_snapshot(generated) == before
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(ValueError, match="not a folder"):
+        run(tmp_path / "file")

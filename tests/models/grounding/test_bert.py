@@ -56,3 +56,19 @@ def test_fine_tuned_top_layers_train_at_their_own_rate_and_are_checkpointed():
 def test_a_folder_that_is_not_bert_is_a_clear_error(tmp_path: Path):
     with pytest.raises(TextEncoderError, match="no config.json"):
         BertSentenceEncoder(str(tmp_path))
+
+
+def test_any_local_bert_folder_works_through_the_same_option(tmp_path: Path):
+    """A tiny randomly initialised BERT saved the Hugging Face way stands in for bert-base-uncased."""
+    from transformers import BertConfig, BertModel, BertTokenizerFast
+
+    from hitlgrasp.language.text_encoders import default_bert_path
+
+    folder = tmp_path / "tiny-bert"
+    BertModel(BertConfig(vocab_size=30522, hidden_size=32, num_hidden_layers=2, num_attention_heads=2,
+                         intermediate_size=64)).save_pretrained(folder)
+    BertTokenizerFast(vocab_file=str(default_bert_path() / "vocab.txt")).save_pretrained(folder)
+    config = tiny_grounding("bert", model={"bert_path": str(folder), "bert_pooling": "cls"})
+    model = GroundingModel(config.model)
+    assert model.text_encoder.out_dim == 32
+    assert model.encode_texts(["cup on box", "the mug"]).shape == (2, 16)

@@ -19,10 +19,9 @@ from hitlgrasp.data.synth import physics
 from hitlgrasp.data.synth.annotate import annotate
 from hitlgrasp.data.synth.domains import DOMAINS
 from hitlgrasp.data.synth.scene_builder import simulate_scene
-from hitlgrasp.data.vmrd import IMAGES, write_scene
+from hitlgrasp.data.vmrd import DEPTH, IMAGES, META, SEGMENTATION, write_scene
 from hitlgrasp.files import atomic_write, atomic_write_text
 
-DEPTH, SEGMENTATION, META = "Depth", "Segmentation", "Meta"
 JPEG_QUALITY = 92
 DEFAULT_SIZE = (320, 240)
 MIN_OBJECTS, MAX_ATTEMPTS = 2, 10
@@ -84,18 +83,46 @@ def _run(args: tuple[GenerateOptions, int]) -> tuple[str, int]:
     return generate_one(*args)
 
 
+def _held_options(meta_file: Path) -> tuple:
+    """(domain, width, height, seed) that one scene's Meta file records; ValueError when it is unreadable."""
+    try:
+        meta = json.loads(meta_file.read_text())
+        size = meta["camera"]["intrinsics"]
+        return meta.get("domain"), int(size["width"]), int(size["height"]), meta.get("seed")
+    except (OSError, ValueError, KeyError, TypeError) as err:
+        raise ValueError(f"{meta_file}: unreadable Meta file ({type(err).__name__}); this root cannot be "
+                         f"resumed safely, use another --out") from None
+
+
 def check_resumable(options: GenerateOptions) -> None:
-    """A resumed folder must hold the same domain, size and seed, or the set would mix two kinds of scene."""
-    first = next(iter(sorted((options.out / META).glob("*.json"))), None)
-    if first is None:
+    """Writing into an existing folder is allowed only to resume a set this command generated with the same
+    domain, size and seed (every scene's Meta file is checked, and every annotation must have one), and only
+    when no scene already there would fall out of the split files."""
+    out = options.out
+    if not out.exists():
         return
-    meta = json.loads(first.read_text())
-    size = meta["camera"]["intrinsics"]
-    held = (meta.get("domain"), int(size["width"]), int(size["height"]), meta.get("seed"))
+    if not out.is_dir():
+        raise ValueError(f"{out} exists and is not a folder")
+    if not any(out.iterdir()):
+        return
+    annotations = {p.stem for p in (out / "Annotations").glob("*.xml")}
+    metas = sorted((out / META).glob("*.json"))
+    if not metas or annotations - {p.stem for p in metas}:
+        raise ValueError(f"{out} holds files that this command did not generate (a scene without its Meta file); "
+                         f"use another --out")
     wanted = (options.domain, options.width, options.height, options.seed)
-    if held != wanted:
-        raise ValueError(f"{options.out} already holds {held[0]} scenes of {held[1]}x{held[2]} from seed {held[3]}; "
-                         f"use another --out for {wanted[0]} scenes of {wanted[1]}x{wanted[2]} from seed {wanted[3]}")
+    for meta_file in metas:
+        held = _held_options(meta_file)
+        if held != wanted:
+            raise ValueError(f"{out} already holds {held[0]} scenes of {held[1]}x{held[2]} from seed {held[3]}; "
+                             f"use another --out for {wanted[0]} scenes of {wanted[1]}x{wanted[2]} from seed "
+                             f"{wanted[3]}")
+    requested = {options.image_id(n) for n in range(options.scenes)}
+    extra = sorted(p.stem for p in metas if p.stem not in requested)
+    if extra:
+        raise ValueError(f"{out} already holds {len(metas)} scenes, {len(extra)} of them beyond --scenes "
+                         f"{options.scenes} (from {extra[0]}); the split files would drop them: pass --scenes "
+                         f"{len(requested) + len(extra)} or more, or use another --out")
 
 
 def generate(options: GenerateOptions, workers: int = 1, progress: bool = True) -> list[str]:

@@ -35,6 +35,7 @@ class GroundingConfig(Section):
     max_tokens: Count = 40
     embed_dim: Count = 128  # visual and text vectors are projected to this size and L2-normalised
     fusion_dim: Count = 64
+    multiplicative_fusion: bool = False  # also scale the image part by the sentence (see docs/grounding.md)
     strides: Annotated[tuple[Literal[8, 16, 32], ...], Field(min_length=1)] = (8, 16, 32)
     # anchor (width, height) in pixels at the input size, three per stride, smallest stride first
     # (k-means with IoU distance over the object boxes of generated sim training scenes, at 160x120)
@@ -48,7 +49,7 @@ class GroundingTrainSettings(TrainSettings):
     box_loss_weight: Annotated[float, Field(ge=0)] = 5.0
     # weight of the training-only objectness and object-class losses over every object of an image (0: the
     # published losses alone)
-    auxiliary_weight: Annotated[float, Field(ge=0)] = 1.0
+    auxiliary_weight: Annotated[float, Field(ge=0)] = 0.0
     encoder_lr_scale: Annotated[float, Field(gt=0)] = 0.1  # learning rate of fine-tuned BERT layers, relative
     validation_images: Count | None = 150
 

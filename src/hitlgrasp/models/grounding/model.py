@@ -82,6 +82,9 @@ class GroundingModel(nn.Module):
         # (once per image) and its text part (once per sentence)
         self.fuse_image = nn.ModuleDict({k: nn.Conv2d(e + COORD_CHANNELS, f, 1) for k in keys})
         self.fuse_text = nn.ModuleDict({k: nn.Linear(e, f, bias=False) for k in keys})
+        # and a multiplicative term, the image part scaled per channel by the sentence (1 + gate(text)): an
+        # additive fusion alone leaves "does this cell look like what the sentence names" to one ReLU layer
+        self.fuse_gate = nn.ModuleDict({k: nn.Linear(e, f) for k in keys}) if config.multiplicative_fusion else None
         self.trunk = nn.ModuleDict({k: nn.Sequential(nn.BatchNorm2d(f), nn.ReLU(inplace=True), conv_bn(f, f, 3),
                                                      conv_bn(f, f, 1)) for k in keys})
         self.head = nn.ModuleDict({k: nn.Conv2d(f, self.per_cell * 5, 1) for k in keys})
@@ -186,7 +189,10 @@ class GroundingModel(nn.Module):
         logits, deltas, pooled = [], [], []
         for s in self.strides:
             k = str(s)
-            x = features[s][image_index] + self.fuse_text[k](text)[:, :, None, None]
+            image_part = features[s][image_index]
+            x = image_part + self.fuse_text[k](text)[:, :, None, None]
+            if self.fuse_gate is not None:
+                x = x + image_part * self.fuse_gate[k](text)[:, :, None, None]
             x = self.trunk[k](x)
             pooled.append(x.amax(dim=(2, 3)))
             out = self.head[k](x)
