@@ -129,3 +129,17 @@ def test_training_into_a_folder_of_another_task_is_refused(tmp_path: Path):
     config = write_config(tmp_path / "tiny.json")
     line = one_error_line(run("train", "grasp", "--data", SAMPLE_SIM, "--config", config, "--out", out, "--quiet"))
     assert "not a grasp training checkpoint" in line
+
+
+def test_a_broken_training_file_stops_training_before_its_first_step(tmp_path: Path):
+    import shutil
+
+    root = tmp_path / "root"
+    shutil.copytree(SAMPLE_SIM, root)
+    train_id = (root / "ImageSets" / "Main" / "train.txt").read_text().split()[-1]
+    image = root / "JPEGImages" / f"{train_id}.jpg"
+    image.write_bytes(image.read_bytes()[:500])  # a half-downloaded file
+    config = write_config(tmp_path / "tiny.json")
+    result = run("train", "grasp", "--data", root, "--config", config, "--out", tmp_path / "run", "--quiet")
+    assert result.exit_code == 1 and f"{train_id}.jpg" in result.output and "Traceback" not in result.output
+    assert not (tmp_path / "run").exists()

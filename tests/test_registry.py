@@ -69,3 +69,15 @@ def test_committed_weights_load_with_their_evaluation_settings():
     kgpn, e2e = load(DEFAULT_GRASP_WEIGHTS["oracle"]), load(DEFAULT_GRASP_WEIGHTS["end2end"])
     assert kgpn.config.model.use_k and kgpn.config.eval.flip_test
     assert not e2e.config.model.use_k and not e2e.config.eval.flip_test
+
+
+@pytest.mark.parametrize("encoder", ["bert", "transformer"])
+def test_committed_grounding_weights_load_with_their_chosen_threshold(encoder: str):
+    from hitlgrasp.paths import DEFAULT_GROUNDING_WEIGHTS
+
+    stem = DEFAULT_GROUNDING_WEIGHTS[encoder]
+    if not stem.with_suffix(".json").exists():
+        pytest.skip("no committed grounding weights")
+    loaded = load(stem)
+    assert loaded.spec.name == "grounding" and loaded.config.model.encoder == encoder
+    assert 0 < loaded.config.eval.threshold < 1

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from PIL import Image
 
-from hitlgrasp.data.lvmrd import Description, LvmrdAnnotation, read_lvmrd
+from hitlgrasp.data.lvmrd import Description, LvmrdAnnotation, lvmrd_path, read_lvmrd
 from hitlgrasp.data.vmrd import image_path, list_image_ids, read_scene
 from hitlgrasp.structures.scene import Scene
 
@@ -72,6 +72,27 @@ class SceneRecords(Sequence[SceneRecord]):
         if isinstance(item, slice):
             return [self[i] for i in range(*item.indices(len(self)))]
         return self.record(self.ids[item])
+
+    def check(self, images: bool = True) -> None:
+        """Read every record (and decode every image) now, so that a broken file stops a command before its
+        first step instead of in the middle; DatasetError lists every problem found."""
+        from hitlgrasp.data.images import ImageError, read_image
+        from hitlgrasp.data.vmrd import DatasetError, Problem
+
+        problems: list[Problem] = []
+        for image_id in self.ids:
+            try:
+                record = self.record(image_id)
+                if images:
+                    read_image(record.image_path)
+            except DatasetError as err:
+                problems.extend(err.problems)
+            except ImageError as err:
+                problems.append(Problem(str(image_path(self.root, image_id)), "image", str(err).split(": ", 1)[-1]))
+            except ValueError as err:  # an unreadable or malformed L-VMRD file
+                problems.append(Problem(str(lvmrd_path(self.root, image_id)), "json", str(err)))
+        if problems:
+            raise DatasetError(problems)
 
     def record(self, image_id: str) -> SceneRecord:
         if image_id not in self._cache:

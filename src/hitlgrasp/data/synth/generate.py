@@ -130,7 +130,13 @@ def generate(options: GenerateOptions, workers: int = 1, progress: bool = True) 
     if options.domain not in DOMAINS:
         raise ValueError(f"unknown domain {options.domain!r}; choose from {', '.join(DOMAINS)}")
     check_resumable(options)
-    options.out.mkdir(parents=True, exist_ok=True)
+    try:
+        options.out.mkdir(parents=True, exist_ok=True)
+        probe = options.out / ".write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as err:
+        raise ValueError(f"{options.out}: cannot write there ({err.strerror})") from None
     todo = [n for n in range(options.scenes) if not scene_done(options.out, options.image_id(n))]
     bar = tqdm(total=options.scenes, initial=options.scenes - len(todo), desc=f"generate {options.domain}",
                unit="scene", disable=not progress)

@@ -23,7 +23,10 @@ def training(config: GraspRunConfig, data: Path) -> tuple[Any, Any]:
 
     m = config.model
     train_set = GraspDataset(data, "train", m.width, m.height, flip=True)
-    return GraspTask(config, GraspDataset(data, "val", m.width, m.height)), train_set
+    val_set = GraspDataset(data, "val", m.width, m.height)
+    for split in (train_set, val_set):
+        split.records.check()  # a broken file stops training before its first step
+    return GraspTask(config, val_set), train_set
 
 
 def eval_options() -> list[Any]:

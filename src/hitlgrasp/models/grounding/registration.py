@@ -28,11 +28,14 @@ def training(config: GroundingRunConfig, data: Path) -> tuple[Any, Any]:
 
     m = config.model
     train_set = GroundingDataset(data, "train", m.width, m.height, flip=True)
+    val_set = GroundingDataset(data, "val", m.width, m.height)
+    for split in (train_set, val_set):
+        split.records.check()  # a broken file stops training before its first step
     if m.encoder == "transformer" and not m.vocabulary:
         texts = [d.text for record in train_set.records for d in record.lvmrd.descriptions]
         vocabulary = tuple(Vocabulary.build(texts).tokens)
         config = config.model_copy(update={"model": m.model_copy(update={"vocabulary": vocabulary})})
-    return GroundingTask(config, GroundingDataset(data, "val", m.width, m.height)), train_set
+    return GroundingTask(config, val_set), train_set
 
 
 def eval_options() -> list[Any]:
