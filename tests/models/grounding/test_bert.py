@@ -72,3 +72,14 @@ def test_any_local_bert_folder_works_through_the_same_option(tmp_path: Path):
     model = GroundingModel(config.model)
     assert model.text_encoder.out_dim == 32
     assert model.encode_texts(["cup on box", "the mug"]).shape == (2, 16)
+
+
+def test_a_full_sentence_cache_never_drops_a_sentence_of_the_batch(frozen, monkeypatch):
+    import hitlgrasp.models.grounding.model as grounding_model
+
+    monkeypatch.setattr(grounding_model, "TEXT_CACHE", 3)
+    frozen._text_cache.clear()
+    frozen._sentence_vectors(["a cup", "a box", "a pen"])
+    vectors = frozen._sentence_vectors(["a cup", "a mug", "a knife", "a cup"])  # old hits, then new ones
+    assert vectors.shape[0] == 4 and len(frozen._text_cache) == 3
+    assert "a cup" in frozen._text_cache and "a box" not in frozen._text_cache

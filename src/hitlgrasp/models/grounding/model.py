@@ -25,7 +25,7 @@ from hitlgrasp.structures.scene import CLASSES
 IMAGE_MEAN = (0.485, 0.456, 0.406)
 IMAGE_STD = (0.229, 0.224, 0.225)
 COORD_CHANNELS = 8
-TEXT_CACHE = 50_000  # sentences whose frozen-encoder vector is kept
+TEXT_CACHE = 200_000  # sentences whose frozen-encoder vector is kept (384 floats each for MiniLM)
 
 
 @dataclass(frozen=True)
@@ -144,14 +144,18 @@ class GroundingModel(nn.Module):
     def _sentence_vectors(self, texts: list[str]) -> Tensor:
         if not self.text_frozen:
             return self.text_encoder(texts)
-        missing = [t for t in dict.fromkeys(texts) if t not in self._text_cache]
+        cache = self._text_cache
+        missing = [t for t in dict.fromkeys(texts) if t not in cache]
         if missing:
             with torch.no_grad():
                 for text, vector in zip(missing, self.text_encoder(missing)):
-                    self._text_cache[text] = vector
-            while len(self._text_cache) > TEXT_CACHE:
-                self._text_cache.popitem(last=False)
-        return torch.stack([self._text_cache[t] for t in texts])
+                    cache[text] = vector
+        vectors = torch.stack([cache[t] for t in texts])
+        for text in texts:  # least recently used first out, and never a sentence of this batch
+            cache.move_to_end(text)
+        while len(cache) > TEXT_CACHE:
+            cache.popitem(last=False)
+        return vectors
 
     def encode_texts(self, texts: list[str]) -> Tensor:
         """(N, embed_dim) L2-normalised sentence vectors."""
