@@ -55,7 +55,7 @@ def grasp_on(detector: LoadedModel, record: SceneRecord, k_box: list[float], sub
     truths = [g.scaled(sx, sy) for g in record.scene.grasps_of(subject)]
     verdict = "correct" if matches_any(best.grasp, truths) else "not matching a labelled grasp"
     g = best.grasp.scaled(1 / sx, 1 / sy)
-    click.echo(f"  K-GPN grasp on the {name} (k = {how}): x {g.x:.0f} y {g.y:.0f} theta {g.theta:.0f} "
+    click.echo(f"  K-GPN grasp for the {name} (k = {how}): x {g.x:.0f} y {g.y:.0f} theta {g.theta:.0f} "
                f"w {g.w:.0f} h {g.h:.0f}, score {best.score:.2f}, {verdict}")
     draw_grasp(ImageDraw.Draw(canvas), g, PREDICTED)
 
