@@ -16,8 +16,7 @@ from torch.utils.data import Dataset
 
 from hitlgrasp.data.records import SceneRecord, SceneRecords
 from hitlgrasp.data.transforms import scene_view
-from hitlgrasp.language.grammar import human_phrasing, robot_phrasings
-from hitlgrasp.language.heldout import absent_class
+from hitlgrasp.language.grammar import absent_class, human_phrasing, robot_phrasings
 from hitlgrasp.language.words import swap_left_right
 from hitlgrasp.structures.scene import CLASSES
 

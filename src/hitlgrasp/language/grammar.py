@@ -125,3 +125,8 @@ def human_phrasing(subject: str, relation: str, obj: str, rng: random.Random) ->
     if rng.random() < TYPO_RATE:
         text = add_typo(text, rng)
     return text
+
+
+def absent_class(present: set[str], rng: random.Random) -> str:
+    """A class that is not in the scene, for a sentence about an object that is not there."""
+    return rng.choice([c for c in CLASSES if c not in present])

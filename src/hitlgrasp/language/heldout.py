@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import random
 
-from hitlgrasp.structures.scene import CLASSES
+from hitlgrasp.language.grammar import absent_class
+
+__all__ = ["SYNONYMS", "TEMPLATES", "absent_class", "heldout_sentence", "keyboard_typo"]
 
 SYNONYMS: dict[str, tuple[str, ...]] = {
     "box": ("package", "parcel"),
@@ -110,8 +112,3 @@ def name(cls: str, rng: random.Random) -> str:
 
 def heldout_sentence(subject: str, relation: str, obj: str, rng: random.Random) -> str:
     return rng.choice(TEMPLATES[relation]).format(s=name(subject, rng), o=name(obj, rng))
-
-
-def absent_class(present: set[str], rng: random.Random) -> str:
-    """A class that is not in the scene."""
-    return rng.choice([c for c in CLASSES if c not in present])

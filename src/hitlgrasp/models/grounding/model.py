@@ -9,6 +9,7 @@ absent object can say so. The image's share of the first fusion layer is compute
 
 from __future__ import annotations
 
+import math
 from collections import OrderedDict
 from dataclasses import dataclass
 
@@ -227,15 +228,14 @@ class GroundingModel(nn.Module):
             j, i = min(int(cx // stride), cols - 1), min(int(cy // stride), rows - 1)
             index[n] = int(candidates[0]) + (i * cols + j) * self.per_cell + local
             aw, ah = self.anchors[best].tolist()
-            terms[n] = torch.tensor([cx / stride - j, cy / stride - i, torch.log(torch.tensor(w / aw)),
-                                     torch.log(torch.tensor(h / ah))])
+            terms[n] = torch.tensor([cx / stride - j, cy / stride - i, math.log(w / aw), math.log(h / ah)])
         return index.to(grid.device), index < total, terms.to(grid.device)
 
     def auxiliary_losses(self, features: dict[int, Tensor], grid: Tensor, objects: list[tuple[int, Tensor, int]],
                          weight: float) -> dict[str, Tensor]:
-        """Objectness (binary cross entropy, positive at each object's anchor, positives and negatives
-        averaged apart) and the class
-        of each object at its anchor, from the image features alone; ``objects``: (image, box, class id)."""
+        """Objectness (binary cross entropy, positive at each object's anchor, positives and negatives averaged
+        apart) and each object's class at its anchor, from the image features alone; ``objects``: (image, box,
+        class id)."""
         flat, logits = [], []
         for s in self.strides:
             x = F.relu(features[s])
