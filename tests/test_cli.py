@@ -90,3 +90,26 @@ def test_commands_never_write_into_data_they_did_not_make(vmrd_root: Path, tmp_p
     assert result.exit_code == 1 and "--overwrite" in result.output
     assert sorted(p.name for p in taken.iterdir()) == ["notes.txt"]
     assert run("data", "build-lvmrd", vmrd_root, "--out", taken, "--overwrite").exit_code == 0
+
+
+def test_training_never_writes_into_a_folder_of_the_users(vmrd_root: Path, tmp_path: Path):
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("mine")
+    result = run("train", "grasp", "--data", vmrd_root, "--out", mine)
+    assert result.exit_code == 1 and "not a training run" in result.output
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "last.json").write_text('{"task": "grounding"}')
+    result = run("train", "grasp", "--data", vmrd_root, "--out", other)
+    assert result.exit_code == 1 and "not a grasp training checkpoint" in result.output
+    assert sorted(p.name for p in mine.iterdir()) == ["notes.txt"] and sorted(p.name for p in other.iterdir()) == [
+        "last.json"]
+
+
+def test_export_refuses_a_missing_folder(tmp_path: Path):
+    from hitlgrasp.paths import DEFAULT_GRASP_WEIGHTS
+
+    result = run("export", DEFAULT_GRASP_WEIGHTS["oracle"], "--out", tmp_path / "missing" / "x")
+    assert result.exit_code == 1 and "does not exist" in result.output
+    assert not (tmp_path / "missing").exists()

@@ -72,3 +72,64 @@ def test_corrupt_lvmrd_json_is_reported(vmrd_root: Path, tmp_path: Path):
     (out / "LVMRD" / "00001.json").write_text("{not json")
     lines = [str(p) for p in validate_root(out).problems]
     assert any("00001.json" in line and "json" in line for line in lines)
+
+
+def _lvmrd_root(vmrd_root: Path, tmp_path: Path) -> Path:
+    out = tmp_path / "lvmrd"
+    build_lvmrd_root(vmrd_root, out, progress=False)
+    assert validate_root(out).ok
+    return out
+
+
+def _edit_lvmrd(root: Path, edit) -> list[str]:
+    import json
+
+    path = root / "LVMRD" / "00001.json"
+    data = json.loads(path.read_text())
+    edit(data)
+    path.write_text(json.dumps(data))
+    return [str(p) for p in validate_root(root).problems]
+
+
+def _flip_first_grasp_flag(data: dict) -> None:
+    data["descriptions"][0]["grasp"] = not data["descriptions"][0]["grasp"]
+
+
+def _swap_first_relation(data: dict) -> None:
+    first = data["descriptions"][0]
+    first["relation"] = {"on": "under", "under": "on", "left": "right", "right": "left"}[first["relation"]]
+
+
+@pytest.mark.parametrize("edit, field", [
+    (lambda d: d.update(extra=1), "unknown keys extra"),
+    (lambda d: d["scene_graph"].update(under=[]), "unknown keys under"),
+    (lambda d: d.update(version=2), "version"),
+    (lambda d: d["descriptions"][0].pop("style"), "descriptions[0]/style"),
+    (lambda d: d["scene_graph"].update(left=[[3, 1]]), "scene_graph/left"),
+    (_flip_first_grasp_flag, "descriptions[0]/grasp"),
+    (_swap_first_relation, "does not show"),
+])
+def test_hand_edited_lvmrd_disagreeing_with_its_scene(vmrd_root: Path, tmp_path: Path, edit, field: str):
+    lines = _edit_lvmrd(_lvmrd_root(vmrd_root, tmp_path), edit)
+    assert any("00001.json" in line and field in line for line in lines), lines
+
+
+def test_split_files_must_not_share_or_repeat_images(vmrd_root: Path, tmp_path: Path):
+    root = _lvmrd_root(vmrd_root, tmp_path)
+    folder = root / "ImageSets" / "Main"
+    (folder / "test.txt").write_text("00001\n00001\n")
+    lines = [str(p) for p in validate_root(root).problems]
+    assert any("test.txt" in line and "listed twice" in line for line in lines), lines
+    assert any("test.txt" in line and "also in" in line for line in lines), lines
+    (folder / "val.txt").unlink()
+    assert any("val.txt" in str(p) and "missing" in str(p) for p in validate_root(root).problems)
+    (folder.parent / "Main").rename(folder.parent / "Moved")
+    (folder.parent / "Main").write_text("not a folder")
+    assert any("not a folder" in str(p) for p in validate_root(root).problems)
+
+
+def test_an_image_in_another_format_is_refused(vmrd_root: Path):
+    from PIL import Image
+
+    Image.new("RGB", (200, 150)).save(vmrd_root / "JPEGImages" / "00001.jpg", "GIF")
+    assert "not a JPEG image" in str(validate_root(vmrd_root).problems[0])

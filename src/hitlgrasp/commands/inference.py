@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from hitlgrasp.commands.common import fail
+from hitlgrasp.commands.common import ensure_writable_file, fail
 
 
 @click.command("export")
@@ -24,6 +24,8 @@ def export_command(checkpoint: Path, out: Path, full_precision: bool, force: boo
         _, _, stem = checkpoint_config(checkpoint)  # a checkpoint of a registered task, with a usable config
         if any(p.exists() for p in paths(out)) and not force:
             fail(f"{out} exists; pass --force to overwrite it")
+        for target in paths(out):
+            ensure_writable_file(target)
         written = export_weights(stem, out, half=not full_precision)
     except CheckpointError as err:
         fail(str(err))

@@ -48,8 +48,13 @@ def make_train_command(spec) -> click.Command:
         from hitlgrasp.config import ConfigError, load_run_config
         from hitlgrasp.engine import distributed
         from hitlgrasp.engine.checkpoint import CheckpointError
+        from hitlgrasp.engine.checkpoint_info import check_run_folder
         from hitlgrasp.engine.trainer import Trainer
 
+        try:
+            check_run_folder(out, spec.name)
+        except CheckpointError as err:
+            fail(str(err))
         try:
             config = load_run_config(spec.config_class, config_file, overrides)
             task, train_set = spec.training(config, data_root)

@@ -11,11 +11,14 @@ import random
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import torch
 from torch.utils.data import Dataset
 
+from hitlgrasp.data.images import ImageError, read_image
 from hitlgrasp.data.records import SceneRecord, SceneRecords
-from hitlgrasp.data.transforms import scene_view
+from hitlgrasp.data.transforms import label_map, scene_view
+from hitlgrasp.data.vmrd import SEGMENTATION, DatasetError, Problem
 from hitlgrasp.language.grammar import absent_class, human_phrasing, robot_phrasings
 from hitlgrasp.language.words import swap_left_right
 from hitlgrasp.structures.scene import CLASSES
@@ -39,6 +42,8 @@ class GroundingSample:
     boxes: dict[int, torch.Tensor]  # VMRD index -> (4,) box at the model's input size
     queries: list[Query]  # the scene's own descriptions (mirrored with the image)
     names: dict[int, str]  # VMRD index -> class name
+    # training only, from a generated root's Segmentation/: (H, W) class id + 1 per pixel, 0 the table
+    class_map: torch.Tensor | None = None
 
     @property
     def classes(self) -> set[str]:
@@ -58,29 +63,55 @@ def absent_query(present: set[str], rng: random.Random, style: str = "robot") ->
     return Query(text, None, "absent")
 
 
+def class_map(record: SceneRecord, width: int, height: int, flip: bool = False) -> torch.Tensor:
+    """Each pixel's class id + 1 (0: no object) from the segmentation by VMRD index; ImageError if unreadable."""
+    segmentation = np.asarray(read_image(Path(record.root) / SEGMENTATION / f"{record.image_id}.png", mode=None))
+    lookup = np.zeros(256, dtype=np.uint8)
+    for obj in record.scene.objects:
+        if 0 < obj.index < 256:
+            lookup[obj.index] = CLASSES.index(obj.name) + 1
+    return label_map(lookup[segmentation], width, height, flip)
+
+
 def grounding_sample(record: SceneRecord, width: int, height: int, flip: bool = False,
-                     styles: tuple[str, ...] = ("robot", "human")) -> GroundingSample:
+                     styles: tuple[str, ...] = ("robot", "human"), with_class_map: bool = False) -> GroundingSample:
     view = scene_view(record, width, height, flip)
     boxes = {o.index: view.object_boxes[n] for n, o in enumerate(record.scene.objects)}
     queries = [Query(swap_left_right(d.text) if flip else d.text, d.subject, d.style)
                for d in record.lvmrd.descriptions if d.style in styles]
-    return GroundingSample(record.image_id, view.image, boxes, queries, {o.index: o.name for o in record.scene.objects})
+    return GroundingSample(record.image_id, view.image, boxes, queries, {o.index: o.name for o in record.scene.objects},
+                           class_map(record, width, height, flip) if with_class_map else None)
 
 
 class GroundingDataset(Dataset):
     """One item per image; ``flip`` adds mirrored copies for training."""
 
     def __init__(self, root: Path, split: str | None, width: int, height: int, flip: bool = False,
-                 styles: tuple[str, ...] = ("robot", "human")):
+                 styles: tuple[str, ...] = ("robot", "human"), class_maps: bool = False):
+        """``class_maps``: also each pixel's class, from a generated root's segmentation (training only)."""
         self.records = SceneRecords(root, split)
-        self.width, self.height, self.flip, self.styles = width, height, flip, styles
+        self.width, self.height, self.flip, self.styles, self.class_maps = width, height, flip, styles, class_maps
 
     def __len__(self) -> int:
         return len(self.records) * (2 if self.flip else 1)
 
+    def check_class_maps(self) -> None:
+        """Read every segmentation map now, so that a missing or broken one stops training before its first
+        step; DatasetError lists them."""
+        problems = []
+        for record in self.records:
+            try:
+                class_map(record, self.width, self.height)
+            except ImageError as err:
+                problems.append(Problem(str(Path(record.root) / SEGMENTATION / f"{record.image_id}.png"),
+                                        "segmentation", f"{err} (the dense class loss needs a generated root)"))
+        if problems:
+            raise DatasetError(problems)
+
     def __getitem__(self, item: int) -> GroundingSample:
         record = self.records[item % len(self.records)]
-        return grounding_sample(record, self.width, self.height, item >= len(self.records), self.styles)
+        return grounding_sample(record, self.width, self.height, item >= len(self.records), self.styles,
+                                self.class_maps)
 
 
 MAX_QUERY_FILE_BYTES = 50 << 20

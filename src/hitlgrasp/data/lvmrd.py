@@ -24,6 +24,7 @@ from hitlgrasp.structures.scene import Scene
 LVMRD = "LVMRD"
 SCHEMA_VERSION = 1
 HUMAN_PHRASINGS_PER_FACT = 2
+TOP_KEYS = {"version", "image_id", "scene_graph", "collision_free", "surface", "descriptions"}
 
 
 @dataclass(frozen=True)
@@ -66,7 +67,15 @@ class LvmrdAnnotation:
     def from_json(cls, data: object) -> LvmrdAnnotation:
         """Strict: every field of the JSON type the schema (docs/lvmrd.md) says; ValueError names the field."""
         top = _field(data, dict, "file")
+        unknown = set(top) - TOP_KEYS
+        if unknown:
+            raise ValueError(f"unknown keys {', '.join(sorted(map(str, unknown)))}")
+        if top.get("version", SCHEMA_VERSION) != SCHEMA_VERSION or type(top.get("version", 1)) is not int:
+            raise ValueError(f"version: {top.get('version')!r} is not schema version {SCHEMA_VERSION}")
         graph = _field(top.get("scene_graph"), dict, "scene_graph")
+        if set(graph) - {"on", "left"}:
+            raise ValueError(f"scene_graph: unknown keys {', '.join(sorted(map(str, set(graph) - {'on', 'left'})))}"
+                             " (only on and left are stored)")
         free = _field(top.get("collision_free"), list, "collision_free")
         surface = _field(top.get("surface"), list, "surface")
         descriptions = _field(top.get("descriptions"), list, "descriptions")
@@ -117,13 +126,13 @@ def _description(value: object, n: int) -> Description:
     unknown = set(d) - {"subject", "relation", "object", "text", "style", "grasp"}
     if unknown:
         raise ValueError(f"{where}: unknown keys {', '.join(sorted(unknown))}")
-    style = _field(d.get("style", "robot"), str, f"{where}/style")
+    style = _field(d.get("style"), str, f"{where}/style")
     if style not in STYLES:
         raise ValueError(f"{where}/style: unknown style {style!r}")
     return Description(_index(d.get("subject"), f"{where}/subject"),
                        _field(d.get("relation"), str, f"{where}/relation"),
                        _index(d.get("object"), f"{where}/object"), _field(d.get("text"), str, f"{where}/text"),
-                       style, _field(d.get("grasp", False), bool, f"{where}/grasp"))
+                       style, _field(d.get("grasp"), bool, f"{where}/grasp"))
 
 
 def ordered_facts(scene: Scene, graph: SceneGraph) -> list[tuple[int, str, int]]:

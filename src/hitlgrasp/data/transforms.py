@@ -46,6 +46,16 @@ def image_tensor(image: Image.Image, width: int, height: int, flip: bool = False
     return torch.from_numpy(np.ascontiguousarray(array)).permute(2, 0, 1)
 
 
+def label_map(labels: np.ndarray, width: int, height: int, flip: bool = False) -> Tensor:
+    """(height, width) long tensor of a per-pixel label image, resized by nearest neighbour (labels do not
+    blend), mirrored with the image."""
+    image = Image.fromarray(labels)
+    if image.size != (width, height):
+        image = image.resize((width, height), Image.NEAREST)
+    array = np.asarray(image, dtype=np.int64)
+    return torch.from_numpy(np.ascontiguousarray(array[:, ::-1] if flip else array))
+
+
 def scene_view(record: SceneRecord, width: int, height: int, flip: bool = False) -> SceneView:
     image = record.load_image()
     sx, sy = width / image.width, height / image.height

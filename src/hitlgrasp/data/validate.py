@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from hitlgrasp.data.images import ImageError, read_image
-from hitlgrasp.data.lvmrd import LVMRD, lvmrd_path, read_lvmrd
+from hitlgrasp.data.lvmrd import LVMRD, LvmrdAnnotation, lvmrd_path, read_lvmrd
 from hitlgrasp.data.scene_graph import RELATIONS, build_scene_graph, collision_free_objects
 from hitlgrasp.data.vmrd import (
     ANNOTATIONS,
@@ -17,6 +17,7 @@ from hitlgrasp.data.vmrd import (
     MAX_SPLIT_BYTES,
     META,
     SEGMENTATION,
+    SPLITS,
     DatasetError,
     Problem,
     grasp_path,
@@ -50,7 +51,7 @@ class ValidationReport:
 def _check_image(root: Path, scene: Scene) -> list[Problem]:
     path = image_path(root, scene.image_id)
     try:
-        size = read_image(path, mode=None).size
+        size = read_image(path, mode=None, formats=("JPEG",)).size
     except ImageError as err:
         return [Problem(str(path), "image", str(err).removeprefix(f"{path}: "))]
     if size != (scene.width, scene.height):
@@ -119,11 +120,33 @@ def check_lvmrd(root: Path, scene: Scene) -> tuple[list[Problem], int]:
         elif pair[0] == pair[1]:
             problems.append(Problem(file, "scene_graph", f"object {pair[0]} is related to itself"))
     if not problems:
-        expected = collision_free_objects(scene, build_scene_graph(scene))
-        if sorted(annotation.collision_free) != expected:
-            problems.append(Problem(file, "collision_free", f"{sorted(annotation.collision_free)} disagrees with "
-                                                            f"the relationship tree, which gives {expected}"))
+        problems += _check_against_tree(file, scene, annotation)
     return problems, len(annotation.descriptions)
+
+
+def _check_against_tree(file: str, scene: Scene, annotation: LvmrdAnnotation) -> list[Problem]:
+    """The stored graph, collision-free objects and descriptions agree with the XML's relationship tree and
+    boxes (a hand-edited file that says otherwise would teach and score the models wrong)."""
+    problems = []
+    graph = build_scene_graph(scene)
+    for name, stored, expected in (("on", annotation.graph.on, graph.on), ("left", annotation.graph.left, graph.left)):
+        if stored != expected:
+            extra, missing = sorted(stored - expected)[:3], sorted(expected - stored)[:3]
+            problems.append(Problem(file, f"scene_graph/{name}", f"disagrees with the annotation: pairs "
+                                                                 f"{[list(p) for p in extra]} not in it, "
+                                                                 f"{[list(p) for p in missing]} missing"))
+    free = collision_free_objects(scene, graph)
+    if sorted(annotation.collision_free) != free:
+        problems.append(Problem(file, "collision_free", f"{sorted(annotation.collision_free)} disagrees with "
+                                                        f"the relationship tree, which gives {free}"))
+    for n, d in enumerate(annotation.descriptions):
+        if not graph.holds(d.subject, d.relation, d.object):
+            problems.append(Problem(file, f"descriptions[{n}]", f"says {d.subject} {d.relation} {d.object}, which "
+                                                                f"the scene does not show"))
+        elif d.grasp != (d.subject in free):
+            problems.append(Problem(file, f"descriptions[{n}]/grasp", f"{str(d.grasp).lower()}, but object "
+                                    f"{d.subject} is {'' if d.subject in free else 'not '}collision-free"))
+    return problems
 
 
 def check_generated_files(root: Path, scene: Scene) -> list[Problem]:
@@ -132,7 +155,7 @@ def check_generated_files(root: Path, scene: Scene) -> list[Problem]:
     for folder in (DEPTH, SEGMENTATION):
         path = Path(root) / folder / f"{scene.image_id}.png"
         try:
-            size = read_image(path, mode=None).size
+            size = read_image(path, mode=None, formats=("PNG",)).size
         except ImageError as err:
             problems.append(Problem(str(path), folder.lower(), str(err).removeprefix(f"{path}: ")))
             continue
@@ -144,6 +167,53 @@ def check_generated_files(root: Path, scene: Scene) -> list[Problem]:
             problems.append(Problem(str(meta), "meta", "not a JSON object"))
     except (UnreadableFile, json.JSONDecodeError, RecursionError) as err:
         problems.append(Problem(str(meta), "meta", f"unreadable ({err})"))
+    return problems
+
+
+def _read_split(path: Path, known: set[str], problems: list[Problem]) -> list[str] | None:
+    try:
+        lines = read_limited_text(path, MAX_SPLIT_BYTES).splitlines()
+    except UnreadableFile as err:
+        problems.append(Problem(str(path), "split", "split file is missing" if err.missing else str(err)))
+        return None
+    ids = []
+    for n, line in enumerate(lines, start=1):
+        image_id = line.strip()
+        if not image_id:
+            continue
+        if image_id not in known:
+            problems.append(Problem(str(path), f"line {n}", f"unknown image id {image_id!r}"))
+        elif image_id in ids:
+            problems.append(Problem(str(path), f"line {n}", f"image id {image_id!r} listed twice"))
+        ids.append(image_id)
+    return ids
+
+
+def check_splits(root: Path, known: set[str], required: bool) -> list[Problem]:
+    """Split files name known images, once each, and train, val and test share none (a shared image would
+    leak into evaluation); ``required``: an L-VMRD root has all three, as ``data build-lvmrd`` writes them."""
+    folder = Path(root) / IMAGE_SETS
+    problems: list[Problem] = []
+    if os.path.lexists(folder) and not folder.is_dir():
+        return [Problem(str(folder), "split", "not a folder")]
+    if not folder.is_dir():
+        return [Problem(str(folder), "split", "folder is missing (an L-VMRD root has train, val and test)")] \
+            if required else []
+    names = set(SPLITS) if required else set()
+    try:
+        names |= {p.stem for p in folder.iterdir() if p.suffix == ".txt"}
+    except OSError as err:
+        return [Problem(str(folder), "split", f"cannot list ({err.strerror})")]
+    splits = {name: _read_split(folder / f"{name}.txt", known, problems) for name in sorted(names)}
+    owner: dict[str, str] = {}
+    for name in SPLITS:
+        for image_id in splits.get(name) or []:
+            if owner.setdefault(image_id, name) != name:
+                problems.append(Problem(str(folder / f"{name}.txt"), "split",
+                                        f"image id {image_id!r} is also in {owner[image_id]}"))
+    train, val, trainval = splits.get("train"), splits.get("val"), splits.get("trainval")
+    if train is not None and val is not None and trainval is not None and set(trainval) != set(train) | set(val):
+        problems.append(Problem(str(folder / "trainval.txt"), "split", "differs from train plus val"))
     return problems
 
 
@@ -176,14 +246,5 @@ def validate_root(root: Path) -> ValidationReport:
             report.descriptions += count
         if generated:
             report.problems.extend(check_generated_files(root, scene))
-    known = set(ids)
-    for split_file in sorted((root / IMAGE_SETS).glob("*.txt")):
-        try:
-            lines = read_limited_text(split_file, MAX_SPLIT_BYTES).splitlines()
-        except UnreadableFile as err:
-            report.problems.append(Problem(str(split_file), "split", str(err)))
-            continue
-        for n, line in enumerate(lines, start=1):
-            if line.strip() and line.strip() not in known:
-                report.problems.append(Problem(str(split_file), f"line {n}", f"unknown image id {line.strip()!r}"))
+    report.problems.extend(check_splits(root, set(ids), required=lvmrd_root))
     return report

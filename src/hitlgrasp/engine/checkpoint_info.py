@@ -31,3 +31,32 @@ def read_info(stem: Path) -> dict:
     if not isinstance(info, dict):
         raise CheckpointError(f"{meta}: checkpoint config is not a JSON object")
     return info
+
+
+RUN_FILES = {f"{stem}.{ext}" for stem in ("last", "best") for ext in ("json", "safetensors")}
+
+
+def check_run_folder(out: Path, task: str) -> None:
+    """A training ``--out`` is new, empty, or a run of this same task (which is then resumed); anything else
+    is refused before the work starts, so that training never writes into a folder of the user's."""
+    out = Path(out)
+    if not out.exists():
+        if out.is_symlink():
+            raise CheckpointError(f"{out}: a broken symbolic link, not a folder")
+        return
+    if not out.is_dir():
+        raise CheckpointError(f"{out}: exists and is not a folder")
+    try:
+        entries = {p.name for p in out.iterdir()}
+    except OSError as err:
+        raise CheckpointError(f"{out}: cannot list ({err.strerror})") from None
+    foreign = sorted(name for name in entries if name.removesuffix(".part") not in RUN_FILES)
+    if foreign:
+        raise CheckpointError(f"{out}: holds files that are not a training run's ({', '.join(foreign[:3])}); "
+                              f"use a new or empty --out")
+    if entries and "last.json" not in entries:
+        raise CheckpointError(f"{out}: holds a run without last.json to resume from; use a new or empty --out")
+    if entries:
+        held = read_info(out / "last")
+        if held.get("task") != task:
+            raise CheckpointError(f"{out / 'last'} is not a {task} training checkpoint; use another --out")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import unicodedata
 from functools import lru_cache
 from pathlib import Path
 
@@ -33,6 +34,9 @@ def english_words(vocab_file: str | None = None) -> frozenset[str]:
 def check_sentence(text: str, known: frozenset[str] | None = None) -> str:
     """The sentence, stripped; SentenceError when it is empty, longer than MAX_CHARACTERS, or has no word
     or too few real words (fewer than half of its words of two or more letters are English words)."""
+    control = sorted({f"U+{ord(c):04X}" for c in text if unicodedata.category(c) in ("Cc", "Cf") and not c.isspace()})
+    if control:
+        raise SentenceError(f"the sentence holds control characters ({', '.join(control[:3])}); type it as text")
     text = " ".join(text.split())
     if not text:
         raise SentenceError("the sentence is empty")

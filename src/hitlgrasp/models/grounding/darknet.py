@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+from collections import OrderedDict
+
 from torch import Tensor, nn
+from torchvision.ops import FeaturePyramidNetwork
 
 
 def conv_bn(cin: int, cout: int, kernel: int, stride: int = 1) -> nn.Sequential:
@@ -47,7 +50,28 @@ class Darknet(nn.Module):
         return out
 
 
-def build_visual(kind: str, channels: tuple[int, ...]) -> Darknet:
+class PyramidDarknet(nn.Module):
+    """A Darknet with YOLOv3's top-down path (torchvision's feature pyramid): the stride-8 cells, where the
+    small objects are, also see what the coarser strides saw around them."""
+
+    def __init__(self, body: Darknet, channels: int):
+        super().__init__()
+        self.body = body
+        strides = sorted(body.out_channels)
+        self.fpn = FeaturePyramidNetwork([body.out_channels[s] for s in strides], channels)
+        self.out_channels = dict.fromkeys(strides, channels)
+
+    def forward(self, x: Tensor) -> dict[int, Tensor]:
+        feats = self.body(x)
+        pyramid = self.fpn(OrderedDict((str(s), feats[s]) for s in sorted(feats)))
+        return {int(k): v for k, v in pyramid.items()}
+
+
+def build_visual(kind: str, channels: tuple[int, ...], blocks: tuple[int, ...] = (1, 1, 1, 1, 1),
+                 pyramid: int = 0) -> nn.Module:
+    """``pyramid`` > 0 adds the top-down path with that many channels per stride."""
     if kind == "darknet53":
-        return Darknet((64, 128, 256, 512, 1024), (1, 2, 8, 8, 4), 32)
-    return Darknet(tuple(channels), (1, 1, 1, 1, 1), max(8, channels[0] // 2))
+        body = Darknet((64, 128, 256, 512, 1024), (1, 2, 8, 8, 4), 32)
+    else:
+        body = Darknet(tuple(channels), tuple(blocks), max(8, channels[0] // 2))
+    return PyramidDarknet(body, pyramid) if pyramid else body

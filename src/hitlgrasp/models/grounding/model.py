@@ -74,7 +74,7 @@ class GroundingModel(nn.Module):
         self.strides = tuple(sorted(config.strides))
         self.per_cell = len(config.anchors) // len(self.strides)
         e, f = config.embed_dim, config.fusion_dim
-        self.visual = build_visual(config.visual, config.channels)
+        self.visual = build_visual(config.visual, config.channels, config.blocks, config.pyramid)
         self.text_encoder = build_text_encoder(config)
         self.text_proj = nn.Sequential(nn.Linear(self.text_encoder.out_dim, e), nn.ReLU(inplace=True), nn.Linear(e, e))
         keys = [str(s) for s in self.strides]
@@ -94,6 +94,9 @@ class GroundingModel(nn.Module):
         # encoder learns objects from all of an image's boxes at once, not just from the one a sentence names
         self.objectness = nn.ModuleDict({k: nn.Conv2d(f, self.per_cell, 1) for k in keys})
         self.classify = nn.Linear(f, len(CLASSES))
+        # training only: every cell's class (or none) from the visual features, taught by segmentation maps
+        self.dense_classes = nn.ModuleDict({k: nn.Conv2d(self.visual.out_channels[int(k)], len(CLASSES) + 1, 1)
+                                            for k in keys}) if config.dense_class_head else None
         self.register_buffer("anchors", torch.tensor(config.anchors, dtype=torch.float32), persistent=False)
         self.register_buffer("mean", torch.tensor(IMAGE_MEAN).view(1, 3, 1, 1), persistent=False)
         self.register_buffer("std", torch.tensor(IMAGE_STD).view(1, 3, 1, 1), persistent=False)
@@ -165,7 +168,9 @@ class GroundingModel(nn.Module):
     # --- image ----------------------------------------------------------------------------------------
     def image_features(self, images: Tensor) -> dict[int, Tensor]:
         """Per stride, the image's share of the first fusion layer: (B, fusion_dim, H, W)."""
-        feats = self.visual((images - self.mean) / self.std)
+        return self._fusion_inputs(self.visual((images - self.mean) / self.std))
+
+    def _fusion_inputs(self, feats: dict[int, Tensor]) -> dict[int, Tensor]:
         out = {}
         for s in self.strides:
             v = F.normalize(self.visual_proj[str(s)](feats[s]), dim=1)
@@ -253,18 +258,36 @@ class GroundingModel(nn.Module):
         named = F.cross_entropy(self.classify(flat_features[images, index]), classes)
         return {"loss_objectness": weight * found, "loss_object_class": weight * named}
 
+    def dense_class_loss(self, feats: dict[int, Tensor], class_maps: Tensor, weight: float) -> dict[str, Tensor]:
+        """Cross entropy of every cell's class (class id + 1, 0 none) at each stride, read at the cell's centre
+        pixel of ``class_maps`` (B, H, W): dense labels teach the encoder what each object is far faster
+        than one named box per sentence does."""
+        losses = []
+        for s in self.strides:
+            logits = self.dense_classes[str(s)](feats[s])
+            h, w = logits.shape[2:]
+            rows = (torch.arange(h, device=logits.device) * s + s // 2).clamp(max=class_maps.shape[1] - 1)
+            cols = (torch.arange(w, device=logits.device) * s + s // 2).clamp(max=class_maps.shape[2] - 1)
+            losses.append(F.cross_entropy(logits, class_maps[:, rows][:, :, cols]))
+        return {"loss_dense_class": weight * torch.stack(losses).mean()}
+
     def forward(self, images: Tensor, image_index: Tensor, texts: list[str], boxes: list[Tensor | None],
                 box_weight: float = 5.0, objects: list[tuple[int, Tensor, int]] | None = None,
-                auxiliary_weight: float = 0.0) -> dict[str, Tensor]:
+                auxiliary_weight: float = 0.0, class_maps: Tensor | None = None,
+                class_map_weight: float = 0.0) -> dict[str, Tensor]:
         """Training losses: cross entropy over every anchor and "not in the scene", and box terms (MSE,
-        weighted) at the positive anchor; with ``objects`` and a weight, the auxiliary losses too."""
-        features = self.image_features(images)
+        weighted) at the positive anchor; with ``objects`` and a weight, the auxiliary losses too; with
+        ``class_maps`` and the dense class head, the dense class loss."""
+        feats = self.visual((images - self.mean) / self.std)
+        features = self._fusion_inputs(feats)
         logits, deltas = self.score(features, image_index, self.encode_texts(texts))
         grid = self._anchor_grid(features)
         index, has_box, terms = self.targets(grid, boxes)
         losses = {"loss_confidence": F.cross_entropy(logits, index)}
         if objects and auxiliary_weight:
             losses.update(self.auxiliary_losses(features, grid, objects, auxiliary_weight))
+        if class_maps is not None and class_map_weight and self.dense_classes is not None:
+            losses.update(self.dense_class_loss(feats, class_maps, class_map_weight))
         if has_box.any():
             chosen = deltas[has_box.nonzero().squeeze(1), index[has_box]]
             predicted = torch.cat([torch.sigmoid(chosen[:, :2]), chosen[:, 2:]], 1)

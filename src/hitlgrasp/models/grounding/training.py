@@ -71,7 +71,10 @@ class GroundingTask(TrainingTask):
         images = torch.stack([sample.image for sample in batch])
         objects = [(n, box, CLASSES.index(sample.names[i])) for n, sample in enumerate(batch)
                    for i, box in sample.boxes.items()]
-        return model(images, torch.tensor(index), texts, boxes, s.box_loss_weight, objects, s.auxiliary_weight)
+        maps = [sample.class_map for sample in batch]
+        class_maps = torch.stack(maps) if maps and all(m is not None for m in maps) else None
+        return model(images, torch.tensor(index), texts, boxes, s.box_loss_weight, objects, s.auxiliary_weight,
+                     class_maps, s.class_map_weight)
 
     def _validation_items(self) -> Iterator[tuple[Tensor, dict[int, Tensor], list[Query]]]:
         limit = self.config.train.validation_images
