@@ -539,6 +539,68 @@ def run_commands(work: Path) -> dict:
     return {"command_lines": len(cases), "outcomes": dict(outcome), "failures": failures}
 
 
+def as_plain_user() -> list[str] | None:
+    """A prefix that runs a command without root's power to read and write past permission bits (root
+    keeps its uid but loses CAP_DAC_OVERRIDE and CAP_DAC_READ_SEARCH), or nothing when we are not root;
+    None when that is impossible here."""
+    if os.geteuid() != 0:
+        return []
+    setpriv = shutil.which("setpriv")
+    caps = "-dac_override,-dac_read_search"
+    return [setpriv, f"--bounding-set={caps}", f"--inh-caps={caps}"] if setpriv else None
+
+
+def run_permissions(work: Path) -> dict:
+    """Files and folders the user may not read, outputs they may not write: each must be a problem line."""
+    prefix = as_plain_user()
+    if prefix is None:
+        return {"skipped": "running as root without setpriv"}
+    cases = []
+    for target, mode in [("JPEGImages/00002.jpg", 0), ("Annotations/00002.xml", 0), ("LVMRD/00002.json", 0),
+                         ("Grasps/00002.txt", 0), ("ImageSets/Main/test.txt", 0), ("Depth/00002.png", 0),
+                         ("Annotations", 0), ("LVMRD", 0), ("JPEGImages", 0), ("ImageSets/Main", 0),
+                         ("Annotations", 0o311)]:
+        cases.append((f"validate with {target} mode {mode:o}", target, mode, ["data", "validate", "{root}"]))
+    cases += [("generate into an unwritable folder", ".", 0o555, ["data", "generate", "--out", "{root}/new",
+                                                                   "--scenes", "1"]),
+              ("show into an unwritable folder", ".", 0o555, ["data", "show", "{root}", "00001", "--out",
+                                                              "{root}/x.png"]),
+              ("heldout-queries into an unwritable folder", ".", 0o555,
+               ["data", "heldout-queries", "--data", "{root}", "--out", "{root}/q.jsonl"]),
+              ("eval grasp --json into an unwritable folder", ".", 0o555,
+               ["eval", "grasp", "--data", "{root}", "--mode", "oracle", "--limit", "1", "--json", "{root}/m.json"])]
+    outcome = Counter()
+    failures = []
+    env = dict(os.environ, OMP_NUM_THREADS="1", HOME=str(work))
+    for n, (name, target, mode, argv) in enumerate(cases):
+        root = work / f"perm{n}"
+        shutil.copytree(SAMPLE, root)
+        for path in [root, *root.rglob("*")]:
+            path.chmod(0o755 if path.is_dir() else 0o644)
+        (root / target).chmod(mode)
+        before = tree_digest(root)
+        try:
+            done = subprocess.run([*prefix, HITLGRASP, *[a.format(root=root) for a in argv]], capture_output=True,
+                                  text=True, timeout=COMMAND_SECONDS, env=env, stdin=subprocess.DEVNULL)
+            if "Traceback (most recent call last)" in done.stderr or done.returncode == 3:
+                outcome["traceback"] += 1
+                failures.append(f"traceback: {name}: {done.stderr.strip().splitlines()[-1:]}")
+            elif done.returncode != 1 or not done.stderr.strip() or done.stderr.startswith("setpriv"):
+                outcome[f"exit {done.returncode}"] += 1
+                failures.append(f"exit {done.returncode}: {name}: {done.stderr.strip()[-200:]}")
+            else:
+                outcome["refused with a message"] += 1
+        except subprocess.TimeoutExpired:
+            outcome["hang"] += 1
+            failures.append(f"hang: {name}")
+        (root / target).chmod(0o755)
+        if tree_digest(root) != before:
+            outcome["files changed"] += 1
+            failures.append(f"changed: {name}")
+        _remove(root)
+    return {"cases": len(cases), "outcomes": dict(outcome), "failures": failures}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--roots", type=int, default=1000)
@@ -556,6 +618,9 @@ def main() -> None:
             (Path(scratch) / "cmd").mkdir()
             result["commands"] = run_commands(Path(scratch) / "cmd")
             print(json.dumps(result["commands"], indent=1))
+            (Path(scratch) / "perm").mkdir()
+            result["permissions"] = run_permissions(Path(scratch) / "perm")
+            print(json.dumps(result["permissions"], indent=1))
     if args.json:
         args.json.write_text(json.dumps(result, indent=1) + "\n")
 

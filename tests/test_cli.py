@@ -67,6 +67,17 @@ def test_an_internal_error_is_one_line_with_its_own_exit_code(monkeypatch, vmrd_
     assert isinstance(result.exception, RuntimeError)
 
 
+def test_an_error_of_the_machine_is_one_line_and_exit_one(monkeypatch, vmrd_root: Path):
+    import hitlgrasp.data.validate as validate
+
+    def refused(root):
+        raise PermissionError(13, "Permission denied", str(root))
+
+    monkeypatch.setattr(validate, "validate_root", refused)
+    result = run("data", "validate", vmrd_root)
+    assert result.exit_code == 1 and result.output.strip() == f"{vmrd_root}: Permission denied"
+
+
 def test_usage_errors_exit_with_two():
     assert run("data", "validate").exit_code == 2
     assert run("nonsense").exit_code == 2

@@ -114,8 +114,25 @@ def big_stack(root: Path, rng: random.Random) -> None:
                                              f"{objects}</annotation>")
 
 
+def disagreeing_files(root: Path, rng: random.Random) -> None:
+    """Each file well-formed alone, wrong together: what a hand edit leaves behind."""
+    choice = rng.randrange(3)
+    if choice == 0:
+        split = root / "ImageSets" / "Main"
+        shared = (split / "train.txt").read_text().split()[0]
+        (split / "test.txt").write_text((split / "test.txt").read_text() + shared + "\n")
+    elif choice == 1:
+        path = files(root, "LVMRD")[0]
+        data = json.loads(path.read_text())
+        data["descriptions"][0]["grasp"] = not data["descriptions"][0]["grasp"]
+        path.write_text(json.dumps(data))
+    else:
+        image = files(root, "JPEGImages")[0]
+        Image.open(image).save(image, "PNG")  # an image, but not the JPEG the root says
+
+
 CORRUPTIONS = [truncate, random_bytes, not_a_file, huge_image, bad_numbers, bad_lvmrd_values, deep_json,
-               unknown_encoding, big_stack]
+               unknown_encoding, big_stack, disagreeing_files]
 
 
 @pytest.mark.parametrize("corrupt", CORRUPTIONS, ids=lambda c: c.__name__)

@@ -23,8 +23,9 @@ INTERNAL_ERROR = 3
 
 class RecordingGroup(click.Group):
     """The top-level group. It keeps the user's own arguments, which ``--processes`` hands to torchrun,
-    and is the last line of defence: an unexpected error ends in one line and exit code 3 (``--debug``
-    or HITLGRASP_DEBUG=1 shows the traceback instead)."""
+    and is the last line of defence: an error of the machine's (a folder that cannot be written, a full
+    disk) is one line and exit code 1; an unexpected error one line and exit code 3 (``--debug`` or
+    HITLGRASP_DEBUG=1 shows the traceback instead)."""
 
     def make_context(self, info_name, args, parent=None, **extra):  # type: ignore[override]
         ctx = super().make_context(info_name, list(args), parent=parent, **extra)
@@ -36,6 +37,12 @@ class RecordingGroup(click.Group):
             return super().invoke(ctx)
         except (click.exceptions.Exit, click.ClickException, click.Abort, SystemExit, KeyboardInterrupt):
             raise
+        except OSError as err:  # the machine said no (permissions, a full or read-only disk): not a bug
+            if ctx.meta.get("hitlgrasp.debug") or os.environ.get("HITLGRASP_DEBUG"):
+                raise
+            where = f"{err.filename}: " if err.filename else ""
+            click.echo(f"{where}{err.strerror or err}", err=True)
+            ctx.exit(1)
         except Exception as err:
             if ctx.meta.get("hitlgrasp.debug") or os.environ.get("HITLGRASP_DEBUG"):
                 raise

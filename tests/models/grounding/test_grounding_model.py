@@ -70,3 +70,25 @@ def test_mirrored_samples_swap_left_and_right():
         assert (" left" in a.text) == (" right" in b.text) and a.subject == b.subject
     index = next(iter(plain.boxes))
     assert torch.allclose(mirrored.boxes[index][[2, 0]], 96 - plain.boxes[index][[0, 2]])
+
+
+def test_the_pyramid_and_dense_class_loss_train_the_encoder_from_segmentation_maps():
+    model = tiny_model(pyramid=16, blocks=(1, 2, 1, 1, 1), dense_class_head=True)
+    maps = torch.zeros(2, 72, 96, dtype=torch.long)
+    maps[0, 8:40, 8:40] = 5
+    losses = model(torch.rand(2, 3, 72, 96), torch.tensor([0, 1]), ["cup", "box"], [None, None],
+                   class_maps=maps, class_map_weight=1.0)
+    assert torch.isfinite(losses["loss_dense_class"])
+    losses["loss_dense_class"].backward()
+    assert model.visual.body.stem[0].weight.grad.abs().sum() > 0 and model.visual.fpn is not None
+
+
+def test_class_maps_follow_the_segmentation_and_the_mirror():
+    data = GroundingDataset(SAMPLE_SIM, "train", 80, 60, flip=True, class_maps=True)
+    data.check_class_maps()
+    plain, mirrored = data[0], data[len(data.records)]
+    assert plain.class_map.shape == (60, 80) and torch.equal(mirrored.class_map, plain.class_map.flip(1))
+    from hitlgrasp.structures.scene import CLASSES
+
+    present = {CLASSES[c - 1] for c in plain.class_map.unique().tolist() if c}
+    assert present and present <= set(plain.names.values())
