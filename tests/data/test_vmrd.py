@@ -37,3 +37,13 @@ def test_bad_grasp_line_is_reported_with_line_number(tmp_path: Path):
         parse_grasps(path)
     text = str(err.value)
     assert "line 2 field 3" in text and "line 3" in text
+
+
+def test_four_corners_must_form_a_rectangle_in_any_order(tmp_path: Path):
+    path = tmp_path / "g.txt"
+    # an upright rectangle given from its top-right corner going down: its angle folds to +90 degrees
+    path.write_text("165.76 121.46 165.76 163.90 154.29 163.90 154.28 121.46 1 0\n")
+    assert len(parse_grasps(path)) == 1
+    path.write_text("165.76 121.46 165.76 163.90 154.29 163.90 154.28 60.00 1 0\n")  # one corner moved
+    with pytest.raises(DatasetError, match="do not form a rectangle"):
+        parse_grasps(path)

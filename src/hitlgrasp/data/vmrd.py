@@ -11,6 +11,8 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from hitlgrasp.files import UnreadableFile, read_limited, read_limited_text
 from hitlgrasp.structures.grasp import Grasp
 from hitlgrasp.structures.scene import GraspLabel, Scene, SceneObject, canonical_class
@@ -177,16 +179,31 @@ def parse_grasps(path: Path, missing_ok: bool = False) -> list[GraspLabel]:
         values.append(_integer(fields[8], file, f"{where} field 9", problems))
         if None in values:
             continue
+        given = [values[0:2], values[2:4], values[4:6], values[6:8]]
         try:
-            grasp = Grasp.from_corners([values[0:2], values[2:4], values[4:6], values[6:8]])
+            grasp = Grasp.from_corners(given)
         except ValueError as err:
             problems.append(Problem(file, where, str(err)))
+            continue
+        off = _rectangle_error(grasp, given)
+        if off is not None:
+            problems.append(Problem(file, where, off))
             continue
         token = fields[9] if len(fields) == 10 else "0"
         labels.append(GraspLabel(grasp, int(values[8]), token))
     if problems:
         raise DatasetError(problems)
     return labels
+
+
+def _rectangle_error(grasp: Grasp, given: list[list[float]]) -> str | None:
+    """Why four corners are not a rectangle, or None: every corner of the file lies on a corner of the
+    rectangle read from p0, p1, p2, within rounding (4 px, or a fifth of the longer side)."""
+    # as point sets: the angle is folded to (-90, 90], which may start the rebuilt corners elsewhere
+    distances = np.linalg.norm(np.asarray(given)[:, None, :] - grasp.corners()[None, :, :], axis=2)
+    off = float(distances.min(axis=1).max())
+    tolerance = max(4.0, 0.2 * max(grasp.w, grasp.h))
+    return None if off <= tolerance else f"corners do not form a rectangle ({off:.0f} px off)"
 
 
 def read_scene(root: Path, image_id: str) -> Scene:
