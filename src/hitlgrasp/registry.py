@@ -18,7 +18,8 @@ from hitlgrasp.config import ConfigError, RunConfig, validate_config
 from hitlgrasp.engine.checkpoint_info import CheckpointError, paths, read_info
 
 # every model family's registration module, imported on first use of the registry
-FAMILIES = ("hitlgrasp.models.grasp_detector.registration", "hitlgrasp.models.grounding.registration")
+FAMILIES = ("hitlgrasp.models.grasp_detector.registration", "hitlgrasp.models.grounding.registration",
+            "hitlgrasp.models.region_detector.registration")
 
 
 @dataclass(frozen=True)

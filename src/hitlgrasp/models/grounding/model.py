@@ -19,8 +19,8 @@ from torch import Tensor, nn
 
 from hitlgrasp.language.text_encoders import BertSentenceEncoder, TransformerSentenceEncoder
 from hitlgrasp.language.words import Vocabulary
+from hitlgrasp.models.darknet import build_visual, conv_bn
 from hitlgrasp.models.grounding.config import GroundingConfig
-from hitlgrasp.models.grounding.darknet import build_visual, conv_bn
 from hitlgrasp.structures.scene import CLASSES
 
 IMAGE_MEAN = (0.485, 0.456, 0.406)

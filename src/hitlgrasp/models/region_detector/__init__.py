@@ -1,0 +1,1 @@
+"""Region detector: torchvision Faster R-CNN over a compact Darknet with a feature pyramid."""

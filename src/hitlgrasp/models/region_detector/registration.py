@@ -1,0 +1,61 @@
+"""The region detector's entry in the task registry: ``hitlgrasp train detector`` / ``eval detector``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from hitlgrasp.models.region_detector.config import RegionDetectorRunConfig
+from hitlgrasp.paths import DEFAULT_DETECTOR_WEIGHTS
+from hitlgrasp.registry import EvalReport, EvalRequest, TaskSpec, register
+
+
+def build_model(config: RegionDetectorRunConfig) -> Any:
+    from hitlgrasp.models.region_detector.model import RegionDetector
+
+    return RegionDetector(config.model)
+
+
+def training(config: RegionDetectorRunConfig, data: Path) -> tuple[Any, Any]:
+    """The task (validating on val) and the train split with mirrored copies."""
+    from hitlgrasp.data.detection_dataset import DetectionDataset
+    from hitlgrasp.models.region_detector.training import RegionDetectorTask
+
+    m = config.model
+    train_set = DetectionDataset(data, "train", m.width, m.height, flip=True)
+    val_set = DetectionDataset(data, "val", m.width, m.height)
+    for split in (train_set, val_set):
+        split.records.check()  # a broken file stops training before its first step
+    return RegionDetectorTask(config, val_set), train_set
+
+
+def evaluate(model: Any, config: RegionDetectorRunConfig, request: EvalRequest) -> EvalReport:
+    """mAP@0.5 (percent) over the classes present in the split, and each class's AP."""
+    from hitlgrasp.data.detection_dataset import DetectionDataset
+    from hitlgrasp.evaluation.detection_eval import mean_average_precision
+    from hitlgrasp.models.region_detector.training import detections
+    from hitlgrasp.structures.scene import CLASSES
+
+    data = DetectionDataset(request.data, request.split, config.model.width, config.model.height)
+    count = min(request.limit or len(data), len(data))
+    if count == 0:
+        raise ValueError(f"the {request.split} split is empty")
+    result = mean_average_precision(detections(model, data, count), config.eval.iou)
+    per_class = {CLASSES[int(k.split("/")[1])]: round(v, 2) for k, v in result.items() if k.startswith("AP/")}
+    worst = sorted(per_class.items(), key=lambda item: item[1])[:5]
+    lines = [f"region detector on {request.data} {request.split}: {count} images",
+             f"mAP@{config.eval.iou:g} {result['mAP']:.1f}; lowest AP: "
+             + ", ".join(f"{name} {ap:.1f}" for name, ap in worst)]
+    return EvalReport(lines, {"mAP@0.5" if config.eval.iou == 0.5 else f"mAP@{config.eval.iou:g}":
+                              round(result["mAP"], 2), "images": count, "AP": per_class})
+
+
+SPEC = register(TaskSpec(
+    name="detector",
+    summary="Region detector (Faster R-CNN, compact Darknet + FPN): boxes, classes, scores, region features.",
+    config_class=RegionDetectorRunConfig,
+    build_model=build_model,
+    training=training,
+    evaluate=evaluate,
+    default_checkpoint=lambda options: DEFAULT_DETECTOR_WEIGHTS,
+))

@@ -1,0 +1,51 @@
+"""The region detector as a :class:`~hitlgrasp.engine.trainer.TrainingTask`."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import torch
+from torch import Tensor, nn
+
+from hitlgrasp.data.detection_dataset import DetectionDataset, DetectionSample
+from hitlgrasp.engine.trainer import TrainingTask
+from hitlgrasp.evaluation.detection_eval import mean_average_precision
+from hitlgrasp.models.region_detector.config import RegionDetectorRunConfig
+from hitlgrasp.models.region_detector.model import RegionDetector
+
+
+def detections(model: RegionDetector, data: DetectionDataset, count: int, batch_size: int = 4
+               ) -> Iterator[tuple[Tensor, ...]]:
+    """(boxes, classes, scores, true boxes, true classes) for the first ``count`` images of ``data``."""
+    model.eval()
+    for start in range(0, count, batch_size):
+        samples = [data[i] for i in range(start, min(start + batch_size, count))]
+        for sample, regions in zip(samples, model.detect(torch.stack([s.image for s in samples]))):
+            yield regions.boxes, regions.labels, regions.scores, sample.boxes, sample.classes
+
+
+class RegionDetectorTask(TrainingTask):
+    """Every object of every training image (and its mirror image); keeps the best val mAP@0.5."""
+
+    name = "detector"
+    metric = "mAP@0.5"
+
+    def __init__(self, config: RegionDetectorRunConfig, val_set: DetectionDataset | None):
+        super().__init__(config)
+        self.val_set = val_set
+
+    def build_model(self) -> nn.Module:
+        return RegionDetector(self.config.model)
+
+    def batch_loss(self, model: nn.Module, batch: list[DetectionSample],
+                   generator: torch.Generator) -> dict[str, Tensor]:
+        return model(torch.stack([s.image for s in batch]), [s.targets for s in batch])
+
+    def validate(self, model: nn.Module) -> dict[str, float]:
+        if self.val_set is None or len(self.val_set) == 0:
+            return {}
+        limit = self.config.train.validation_images
+        count = len(self.val_set) if limit is None else min(limit, len(self.val_set))
+        detector = model.module if hasattr(model, "module") else model
+        result = mean_average_precision(detections(detector, self.val_set, count), self.config.eval.iou)
+        return {"mAP@0.5": result["mAP"]}
