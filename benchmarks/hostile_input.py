@@ -304,8 +304,13 @@ def run_roots(count: int, seed: int, work: Path) -> dict:
         corrupt = CORRUPTIONS[n % len(CORRUPTIONS)]
         root = work / f"root{n}"
         shutil.copytree(SAMPLE, root, symlinks=True)
+        pristine = tree_digest(root)
         corrupt(root, rng)
         before = tree_digest(root)
+        if before == pristine:  # this draw changed nothing: not a corrupted root
+            outcome["unchanged by the draw"] += 1
+            _remove(root)
+            continue
         signal.alarm(ROOT_SECONDS)
         try:
             report = validate_root(root)
@@ -329,7 +334,8 @@ def run_roots(count: int, seed: int, work: Path) -> dict:
             outcome["files changed"] += 1
         _remove(root)
     return {"roots": count, "outcomes": dict(outcome), "accepted_by_corruption": dict(accepted),
-            "accepted_percent": round(100 * outcome["accepted"] / count, 2), "examples": examples[:40]}
+            "accepted_percent": round(100 * outcome["accepted"] / max(1, count - outcome["unchanged by the draw"]), 2),
+            "examples": examples[:40]}
 
 
 def _remove(root: Path) -> None:

@@ -21,7 +21,7 @@ class RegionDetectorConfig(Section):
     height: Size = 240
     channels: Annotated[tuple[Count, ...], Field(min_length=5, max_length=5)] = (16, 32, 64, 128, 256)
     blocks: Annotated[tuple[Count, ...], Field(min_length=5, max_length=5)] = (1, 1, 1, 1, 1)
-    pyramid: Count = 96  # channels of the feature pyramid at strides 8, 16 and 32
+    pyramid: Count = 64  # channels of the feature pyramid at strides 8, 16 and 32
     # anchor sizes (pixels at the input size) per stride, smallest stride first; ratios shared
     anchor_sizes: Annotated[tuple[tuple[Count, ...], ...], Field(min_length=3, max_length=3)] = (
         (16, 24), (32, 48), (64, 96))
@@ -29,7 +29,7 @@ class RegionDetectorConfig(Section):
     feature_dim: Count = 256  # the per-region vector (the box head's representation)
     rpn_post_nms_train: Count = 600
     rpn_post_nms_test: Count = 300
-    rois_per_image: Count = 256
+    rois_per_image: Count = 128
     score_threshold: Unit = 0.05
     nms_threshold: Unit = 0.5
     detections_per_image: Count = 30
