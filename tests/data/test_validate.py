@@ -29,6 +29,8 @@ CORRUPTIONS = {
                                                                 "145 60 165 60 165 70 145 70 9 1"), "line 3"),
     "unknown father": (PAPER_EXAMPLE_XML.replace("<father><num>2</num></father>", "<father><num>7</num></father>"),
                        None, "object[0]/father"),
+    "father twice": (PAPER_EXAMPLE_XML.replace("<father><num>2</num></father>",
+                                               "<father><num>2</num><num>2</num></father>"), None, "object[0]/father"),
 }
 
 

@@ -75,6 +75,8 @@ def check_scene(root: Path, scene: Scene) -> list[Problem]:
             for ref in refs:
                 if ref not in indices:
                     problems.append(Problem(xml, f"object[{n}]/{tag}", f"names unknown object index {ref}"))
+            for ref in sorted({r for r in refs if list(refs).count(r) > 1}):
+                problems.append(Problem(xml, f"object[{n}]/{tag}", f"names object {ref} more than once"))
     for dup in sorted({i for i in indices if indices.count(i) > 1}):
         problems.append(Problem(xml, "object/index", f"index {dup} used twice"))
     cycle = find_cycle(rests_on_pairs(scene.objects))
