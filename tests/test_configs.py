@@ -8,7 +8,8 @@ from hitlgrasp.paths import CONFIGS
 from hitlgrasp.registry import get_task
 
 FILES = sorted(CONFIGS.rglob("*.json"))
-BUDGET_MINUTES = {"grasp": 60, "grounding": 45, "detector": 45}  # the issues' training budgets on 2 cores (the detector shares 75 minutes with the captioner)
+# the issues' training budgets on 2 cores (the detector shares 75 minutes with the captioner)
+BUDGET_MINUTES = {"grasp": 60, "grounding": 45, "detector": 45}
 
 
 def test_configs_are_found():
