@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from PIL import Image
 
@@ -98,3 +99,14 @@ class SceneRecords(Sequence[SceneRecord]):
         if image_id not in self._cache:
             self._cache[image_id] = read_record(self.root, image_id)
         return self._cache[image_id]
+
+
+def checked_train_and_val(dataset_class: type, root: Path, width: int, height: int, **train_options: Any
+                          ) -> tuple[Any, Any]:
+    """A model family's train split (with mirrored copies and ``train_options``) and val split, every file
+    of both read and decoded now, so that a broken file stops training before its first step."""
+    train_set = dataset_class(root, "train", width, height, flip=True, **train_options)
+    val_set = dataset_class(root, "val", width, height)
+    for split in (train_set, val_set):
+        split.records.check()
+    return train_set, val_set

@@ -19,13 +19,11 @@ def build_model(config: GraspRunConfig) -> Any:
 def training(config: GraspRunConfig, data: Path) -> tuple[Any, Any]:
     """The task (validating on val) and the train split with mirrored copies."""
     from hitlgrasp.data.grasp_dataset import GraspDataset
+    from hitlgrasp.data.records import checked_train_and_val
     from hitlgrasp.models.grasp_detector.training import GraspTask
 
     m = config.model
-    train_set = GraspDataset(data, "train", m.width, m.height, flip=True)
-    val_set = GraspDataset(data, "val", m.width, m.height)
-    for split in (train_set, val_set):
-        split.records.check()  # a broken file stops training before its first step
+    train_set, val_set = checked_train_and_val(GraspDataset, data, m.width, m.height)
     return GraspTask(config, val_set), train_set
 
 

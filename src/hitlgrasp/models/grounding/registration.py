@@ -24,17 +24,15 @@ def training(config: GroundingRunConfig, data: Path) -> tuple[Any, Any]:
     vocabulary is built here from the training descriptions when the config has none."""
     from hitlgrasp.config import ConfigError
     from hitlgrasp.data.grounding_dataset import GroundingDataset
+    from hitlgrasp.data.records import checked_train_and_val
     from hitlgrasp.language.words import Vocabulary
     from hitlgrasp.models.grounding.training import GroundingTask
 
     m = config.model
     if config.train.class_map_weight and not m.dense_class_head:
         raise ConfigError("train.class_map_weight needs model.dense_class_head true")
-    train_set = GroundingDataset(data, "train", m.width, m.height, flip=True,
-                                 class_maps=bool(config.train.class_map_weight))
-    val_set = GroundingDataset(data, "val", m.width, m.height)
-    for split in (train_set, val_set):
-        split.records.check()  # a broken file stops training before its first step
+    train_set, val_set = checked_train_and_val(GroundingDataset, data, m.width, m.height,
+                                               class_maps=bool(config.train.class_map_weight))
     if train_set.class_maps:
         train_set.check_class_maps()
     if m.encoder == "transformer" and not m.vocabulary:

@@ -19,13 +19,11 @@ def build_model(config: RegionDetectorRunConfig) -> Any:
 def training(config: RegionDetectorRunConfig, data: Path) -> tuple[Any, Any]:
     """The task (validating on val) and the train split with mirrored copies."""
     from hitlgrasp.data.detection_dataset import DetectionDataset
+    from hitlgrasp.data.records import checked_train_and_val
     from hitlgrasp.models.region_detector.training import RegionDetectorTask
 
     m = config.model
-    train_set = DetectionDataset(data, "train", m.width, m.height, flip=True)
-    val_set = DetectionDataset(data, "val", m.width, m.height)
-    for split in (train_set, val_set):
-        split.records.check()  # a broken file stops training before its first step
+    train_set, val_set = checked_train_and_val(DetectionDataset, data, m.width, m.height)
     return RegionDetectorTask(config, val_set), train_set
 
 
