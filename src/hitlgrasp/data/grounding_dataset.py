@@ -11,14 +11,12 @@ import random
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 import torch
 from torch.utils.data import Dataset
 
-from hitlgrasp.data.images import ImageError, read_image
+from hitlgrasp.data.class_maps import check_class_maps, class_map
 from hitlgrasp.data.records import SceneRecord, SceneRecords
-from hitlgrasp.data.transforms import label_map, scene_view
-from hitlgrasp.data.vmrd import SEGMENTATION, DatasetError, Problem
+from hitlgrasp.data.transforms import scene_view
 from hitlgrasp.language.grammar import absent_class, human_phrasing, robot_phrasings
 from hitlgrasp.language.words import swap_left_right
 from hitlgrasp.structures.scene import CLASSES
@@ -63,16 +61,6 @@ def absent_query(present: set[str], rng: random.Random, style: str = "robot") ->
     return Query(text, None, "absent")
 
 
-def class_map(record: SceneRecord, width: int, height: int, flip: bool = False) -> torch.Tensor:
-    """Each pixel's class id + 1 (0: no object) from the segmentation by VMRD index; ImageError if unreadable."""
-    segmentation = np.asarray(read_image(Path(record.root) / SEGMENTATION / f"{record.image_id}.png", mode=None))
-    lookup = np.zeros(256, dtype=np.uint8)
-    for obj in record.scene.objects:
-        if 0 < obj.index < 256:
-            lookup[obj.index] = CLASSES.index(obj.name) + 1
-    return label_map(lookup[segmentation], width, height, flip)
-
-
 def grounding_sample(record: SceneRecord, width: int, height: int, flip: bool = False,
                      styles: tuple[str, ...] = ("robot", "human"), with_class_map: bool = False) -> GroundingSample:
     view = scene_view(record, width, height, flip)
@@ -96,17 +84,8 @@ class GroundingDataset(Dataset):
         return len(self.records) * (2 if self.flip else 1)
 
     def check_class_maps(self) -> None:
-        """Read every segmentation map now, so that a missing or broken one stops training before its first
-        step; DatasetError lists them."""
-        problems = []
-        for record in self.records:
-            try:
-                class_map(record, self.width, self.height)
-            except ImageError as err:
-                problems.append(Problem(str(Path(record.root) / SEGMENTATION / f"{record.image_id}.png"),
-                                        "segmentation", f"{err} (the dense class loss needs a generated root)"))
-        if problems:
-            raise DatasetError(problems)
+        """Stop before the first step if a segmentation map is missing or broken (DatasetError)."""
+        check_class_maps(self.records, self.width, self.height)
 
     def __getitem__(self, item: int) -> GroundingSample:
         record = self.records[item % len(self.records)]

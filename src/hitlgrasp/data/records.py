@@ -104,9 +104,12 @@ class SceneRecords(Sequence[SceneRecord]):
 def checked_train_and_val(dataset_class: type, root: Path, width: int, height: int, **train_options: Any
                           ) -> tuple[Any, Any]:
     """A model family's train split (with mirrored copies and ``train_options``) and val split, every file
-    of both read and decoded now, so that a broken file stops training before its first step."""
+    of both read and decoded now, so that a broken file stops training before its first step (the
+    segmentation maps too when ``class_maps`` is asked for)."""
     train_set = dataset_class(root, "train", width, height, flip=True, **train_options)
     val_set = dataset_class(root, "val", width, height)
     for split in (train_set, val_set):
         split.records.check()
+    if train_options.get("class_maps"):
+        train_set.check_class_maps()
     return train_set, val_set

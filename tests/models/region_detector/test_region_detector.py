@@ -28,6 +28,19 @@ def test_training_losses_reach_the_backbone():
     assert model.detector.backbone.body.body.stem[0].weight.grad.abs().sum() > 0
 
 
+def test_dense_class_loss_is_added_on_the_pyramid_and_teaches_the_backbone():
+    torch.manual_seed(0)
+    model = RegionDetector(RegionDetectorConfig.model_validate_json(json.dumps({**TINY, "dense_class_head": True})))
+    sample = DetectionDataset(SAMPLE_SIM, "train", 96, 72, class_maps=True)[0]
+    assert sample.class_map.shape == (72, 96) and sample.class_map.max() > 0
+    losses = model.train()(sample.image[None], [sample.targets], sample.class_map[None], 1.0)
+    assert "loss_dense_class" in losses and losses["loss_dense_class"] > 0
+    losses["loss_dense_class"].backward()
+    assert model.dense_classes["8"].weight.grad.abs().sum() > 0
+    assert model.detector.backbone.body.body.stem[0].weight.grad.abs().sum() > 0
+    assert "loss_dense_class" not in model(sample.image[None], [sample.targets], sample.class_map[None], 0.0)
+
+
 def test_detections_come_with_one_feature_vector_each_in_the_image_pixels():
     model = tiny_detector().eval()
     model.detector.roi_heads.score_thresh = 0.0  # an untrained model scores everything low

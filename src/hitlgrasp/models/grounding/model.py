@@ -20,6 +20,7 @@ from torch import Tensor, nn
 from hitlgrasp.language.text_encoders import BertSentenceEncoder, TransformerSentenceEncoder
 from hitlgrasp.language.words import Vocabulary
 from hitlgrasp.models.darknet import build_visual, conv_bn
+from hitlgrasp.models.dense_classes import dense_class_heads, dense_class_loss
 from hitlgrasp.models.grounding.config import GroundingConfig
 from hitlgrasp.structures.scene import CLASSES
 
@@ -95,8 +96,8 @@ class GroundingModel(nn.Module):
         self.objectness = nn.ModuleDict({k: nn.Conv2d(f, self.per_cell, 1) for k in keys})
         self.classify = nn.Linear(f, len(CLASSES))
         # training only: every cell's class (or none) from the visual features, taught by segmentation maps
-        self.dense_classes = nn.ModuleDict({k: nn.Conv2d(self.visual.out_channels[int(k)], len(CLASSES) + 1, 1)
-                                            for k in keys}) if config.dense_class_head else None
+        self.dense_classes = dense_class_heads({int(k): self.visual.out_channels[int(k)] for k in keys}
+                                               ) if config.dense_class_head else None
         self.register_buffer("anchors", torch.tensor(config.anchors, dtype=torch.float32), persistent=False)
         self.register_buffer("mean", torch.tensor(IMAGE_MEAN).view(1, 3, 1, 1), persistent=False)
         self.register_buffer("std", torch.tensor(IMAGE_STD).view(1, 3, 1, 1), persistent=False)
@@ -258,19 +259,6 @@ class GroundingModel(nn.Module):
         named = F.cross_entropy(self.classify(flat_features[images, index]), classes)
         return {"loss_objectness": weight * found, "loss_object_class": weight * named}
 
-    def dense_class_loss(self, feats: dict[int, Tensor], class_maps: Tensor, weight: float) -> dict[str, Tensor]:
-        """Cross entropy of every cell's class (class id + 1, 0 none) at each stride, read at the cell's centre
-        pixel of ``class_maps`` (B, H, W): dense labels teach the encoder what each object is far faster
-        than one named box per sentence does."""
-        losses = []
-        for s in self.strides:
-            logits = self.dense_classes[str(s)](feats[s])
-            h, w = logits.shape[2:]
-            rows = (torch.arange(h, device=logits.device) * s + s // 2).clamp(max=class_maps.shape[1] - 1)
-            cols = (torch.arange(w, device=logits.device) * s + s // 2).clamp(max=class_maps.shape[2] - 1)
-            losses.append(F.cross_entropy(logits, class_maps[:, rows][:, :, cols]))
-        return {"loss_dense_class": weight * torch.stack(losses).mean()}
-
     def forward(self, images: Tensor, image_index: Tensor, texts: list[str], boxes: list[Tensor | None],
                 box_weight: float = 5.0, objects: list[tuple[int, Tensor, int]] | None = None,
                 auxiliary_weight: float = 0.0, class_maps: Tensor | None = None,
@@ -287,7 +275,7 @@ class GroundingModel(nn.Module):
         if objects and auxiliary_weight:
             losses.update(self.auxiliary_losses(features, grid, objects, auxiliary_weight))
         if class_maps is not None and class_map_weight and self.dense_classes is not None:
-            losses.update(self.dense_class_loss(feats, class_maps, class_map_weight))
+            losses["loss_dense_class"] = class_map_weight * dense_class_loss(self.dense_classes, feats, class_maps)
         if has_box.any():
             chosen = deltas[has_box.nonzero().squeeze(1), index[has_box]]
             predicted = torch.cat([torch.sigmoid(chosen[:, :2]), chosen[:, 2:]], 1)

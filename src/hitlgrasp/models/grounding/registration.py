@@ -33,8 +33,6 @@ def training(config: GroundingRunConfig, data: Path) -> tuple[Any, Any]:
         raise ConfigError("train.class_map_weight needs model.dense_class_head true")
     train_set, val_set = checked_train_and_val(GroundingDataset, data, m.width, m.height,
                                                class_maps=bool(config.train.class_map_weight))
-    if train_set.class_maps:
-        train_set.check_class_maps()
     if m.encoder == "transformer" and not m.vocabulary:
         texts = [d.text for record in train_set.records for d in record.lvmrd.descriptions]
         vocabulary = tuple(Vocabulary.build(texts).tokens)

@@ -33,10 +33,15 @@ class RegionDetectorConfig(Section):
     score_threshold: Unit = 0.05
     nms_threshold: Unit = 0.5
     detections_per_image: Count = 30
+    # a training-only 1x1 head naming every pyramid cell's class (train.class_map_weight)
+    dense_class_head: bool = False
 
 
 class RegionDetectorTrainSettings(TrainSettings):
     validation_images: Count | None = 150
+    # weight of the dense class loss from a generated root's segmentation maps (needs
+    # model.dense_class_head; 0: none)
+    class_map_weight: Annotated[float, Field(ge=0)] = 0.0
 
 
 class RegionDetectorEvalSettings(Section):

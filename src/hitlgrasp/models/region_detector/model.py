@@ -18,6 +18,7 @@ from torchvision.models.detection.faster_rcnn import FastRCNNPredictor, TwoMLPHe
 from torchvision.ops import MultiScaleRoIAlign
 
 from hitlgrasp.models.darknet import build_visual
+from hitlgrasp.models.dense_classes import dense_class_heads, dense_class_loss
 from hitlgrasp.models.region_detector.config import RegionDetectorConfig
 from hitlgrasp.structures.scene import CLASSES
 
@@ -73,11 +74,28 @@ class RegionDetector(nn.Module):
             rpn_pre_nms_top_n_test=2 * config.rpn_post_nms_test, rpn_post_nms_top_n_test=config.rpn_post_nms_test,
             box_batch_size_per_image=config.rois_per_image, box_score_thresh=config.score_threshold,
             box_nms_thresh=config.nms_threshold, box_detections_per_img=config.detections_per_image)
+        # training only: every pyramid cell's class, taught by segmentation maps (see dense_classes)
+        self.dense_classes = (dense_class_heads(dict.fromkeys((int(level) for level in LEVELS), config.pyramid))
+                              if config.dense_class_head else None)
 
-    def forward(self, images: Tensor, targets: list[dict[str, Tensor]]) -> dict[str, Tensor]:
+    def forward(self, images: Tensor, targets: list[dict[str, Tensor]], class_maps: Tensor | None = None,
+                class_map_weight: float = 0.0) -> dict[str, Tensor]:
         """Training losses (RPN objectness and boxes, region classes and boxes); ``targets`` hold ``boxes``
-        (M, 4) and ``labels`` (M,) class id + 1 (0 is the background)."""
-        return self.detector(list(images), targets)
+        (M, 4) and ``labels`` (M,) class id + 1 (0 is the background). With ``class_maps`` (B, H, W) and
+        the dense class head, also the dense class loss on the pyramid that the detector computed."""
+        dense = class_maps is not None and class_map_weight > 0 and self.dense_classes is not None
+        captured: dict[str, dict] = {}
+        hook = (self.detector.backbone.register_forward_hook(lambda m, i, out: captured.update(feats=out))
+                if dense else None)
+        try:
+            losses = self.detector(list(images), targets)
+        finally:
+            if hook is not None:
+                hook.remove()
+        if dense:
+            feats = {int(k): v for k, v in captured["feats"].items()}
+            losses["loss_dense_class"] = class_map_weight * dense_class_loss(self.dense_classes, feats, class_maps)
+        return losses
 
     @torch.no_grad()
     def detect(self, images: Tensor) -> list[Regions]:

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from hitlgrasp.config import ConfigError
 from hitlgrasp.models.region_detector.config import RegionDetectorRunConfig
 from hitlgrasp.paths import DEFAULT_DETECTOR_WEIGHTS
 from hitlgrasp.registry import EvalReport, EvalRequest, TaskSpec, register
@@ -23,7 +24,10 @@ def training(config: RegionDetectorRunConfig, data: Path) -> tuple[Any, Any]:
     from hitlgrasp.models.region_detector.training import RegionDetectorTask
 
     m = config.model
-    train_set, val_set = checked_train_and_val(DetectionDataset, data, m.width, m.height)
+    if config.train.class_map_weight and not m.dense_class_head:
+        raise ConfigError("train.class_map_weight needs model.dense_class_head true")
+    train_set, val_set = checked_train_and_val(DetectionDataset, data, m.width, m.height,
+                                               class_maps=bool(config.train.class_map_weight))
     return RegionDetectorTask(config, val_set), train_set
 
 

@@ -39,7 +39,10 @@ class RegionDetectorTask(TrainingTask):
 
     def batch_loss(self, model: nn.Module, batch: list[DetectionSample],
                    generator: torch.Generator) -> dict[str, Tensor]:
-        return model(torch.stack([s.image for s in batch]), [s.targets for s in batch])
+        maps = [s.class_map for s in batch]
+        class_maps = torch.stack(maps) if maps and all(m is not None for m in maps) else None
+        return model(torch.stack([s.image for s in batch]), [s.targets for s in batch], class_maps,
+                     self.config.train.class_map_weight)
 
     def validate(self, model: nn.Module) -> dict[str, float]:
         if self.val_set is None or len(self.val_set) == 0:
