@@ -17,3 +17,4 @@ WEIGHTS = PROJECT_ROOT / "weights"
 DEFAULT_GRASP_WEIGHTS = {"oracle": WEIGHTS / "grasp_kgpn", "end2end": WEIGHTS / "grasp_end2end"}
 DEFAULT_GROUNDING_WEIGHTS = {"bert": WEIGHTS / "grounding_bert", "transformer": WEIGHTS / "grounding_transformer"}
 DEFAULT_DETECTOR_WEIGHTS = WEIGHTS / "region_detector"
+DEFAULT_CAPTIONER_WEIGHTS = WEIGHTS / "captioner"

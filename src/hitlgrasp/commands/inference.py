@@ -66,3 +66,27 @@ def ground_command(image: Path, text: str, encoder: str, checkpoint: Path | None
         click.echo(f"found: box {answer['box']} (score {answer['score']:.2f})")
     else:
         click.echo(f"not found: {answer['reason']} (score {answer['score']:.2f})")
+
+
+@click.command("explain")
+@click.argument("image", type=click.Path(path_type=Path))
+@click.option("--checkpoint", type=click.Path(path_type=Path), help="A captioner checkpoint, not the committed one.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+def explain_command(image: Path, checkpoint: Path | None, as_json: bool) -> None:
+    """Say which object the robot would pick in IMAGE (any image file) and why, with its confidence."""
+    import json
+
+    from hitlgrasp.data.images import ImageError, read_image
+    from hitlgrasp.engine.checkpoint import CheckpointError
+    from hitlgrasp.models.captioner.inference import Explainer
+    from hitlgrasp.paths import DEFAULT_CAPTIONER_WEIGHTS
+
+    try:
+        picture = read_image(image)
+        explanation = Explainer.load(checkpoint or DEFAULT_CAPTIONER_WEIGHTS).explain(picture)
+    except (ImageError, CheckpointError, ValueError) as err:
+        fail(str(err))
+    if as_json:
+        click.echo(json.dumps(explanation.to_json()))
+    else:
+        click.echo(f"{explanation.text} (score {explanation.score:.2f})")

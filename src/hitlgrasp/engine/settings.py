@@ -30,3 +30,5 @@ class TrainSettings(Section):
     validate_every_steps: Count | None = None
     # validate and keep as "best" an exponential moving average of the weights (None: the weights themselves)
     average_decay: Annotated[float, Field(gt=0, lt=1)] | None = None
+    # start a new run from these weights (a checkpoint stem or run folder) instead of a random init
+    init_from: str | None = None

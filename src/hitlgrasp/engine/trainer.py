@@ -24,6 +24,7 @@ from hitlgrasp.config import RunConfig
 from hitlgrasp.engine import distributed
 from hitlgrasp.engine.checkpoint import CheckpointError, load_checkpoint, paths, read_info, save_checkpoint
 from hitlgrasp.engine.settings import TrainSettings
+from hitlgrasp.registry import checkpoint_stem
 
 
 @dataclass
@@ -177,6 +178,10 @@ class Trainer:
         averaged = (AveragedModel(model, multi_avg_fn=get_ema_multi_avg_fn(s.average_decay), use_buffers=True)
                     if s.average_decay else None)
         state = self._resume(model, optimizer, generator if world == 1 else None, averaged)
+        if s.init_from and state.global_step == 0:
+            load_checkpoint(checkpoint_stem(Path(s.init_from)), model)
+            if averaged is not None:
+                averaged.module.load_state_dict(model.state_dict())
         wrapped = DistributedDataParallel(model) if world > 1 else model
         batches_per_epoch = len(epoch_order(len(self.train_set), s.seed, 0, world, rank, s.batch_size))
         if s.limit_batches:

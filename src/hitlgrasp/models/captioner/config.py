@@ -1,0 +1,56 @@
+"""Configuration of the captioner: M² (Cornia et al. 2020) over the region detector's regions."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import Field
+
+from hitlgrasp.config import RunConfig, Section
+from hitlgrasp.engine.settings import TrainSettings
+
+Count = Annotated[int, Field(ge=1)]
+Unit = Annotated[float, Field(ge=0, lt=1)]
+
+
+class CaptionerConfig(Section):
+    """Memory-augmented encoder over region features + box features, meshed decoder, beam search."""
+
+    # the region detector whose regions the captioner reads (a checkpoint stem; relative: to the project)
+    detector: str = "weights/region_detector"
+    detector_sha256: str = ""  # of the detector weights it was trained on; filled in at training
+    input_dim: Annotated[int, Field(ge=0)] = 0  # of one region's input vector; filled in at training
+    # besides the paper's region and box features, each region's detected class (one-hot times its score)
+    class_features: bool = True
+    d_model: Count = 256
+    layers: Count = 3
+    heads: Count = 8
+    memory_slots: Annotated[int, Field(ge=0)] = 40  # learned keys and values added to every encoder attention
+    feedforward: Count = 1024
+    dropout: Unit = 0.1
+    max_words: Count = 16
+    beam_size: Count = 3
+    vocabulary: tuple[str, ...] = ()  # words of the training targets, built at training
+
+
+class CaptionerTrainSettings(TrainSettings):
+    # "xe": cross entropy on the targets; "scst": self-critical training (start it from an xe run's weights
+    # with train.init_from; the model section then comes from that run)
+    phase: Literal["xe", "scst"] = "xe"
+    targets_per_image: Count = 8  # target sentences drawn per image and step (xe)
+    samples_per_image: Annotated[int, Field(ge=2)] = 5  # sentences sampled per image (scst; their mean is the baseline)
+    # how the CIDEr-D reward is weighted by subjects (scst): "none" (plain CIDEr-D); "batch" (the paper: times
+    # the share of the batch's sampled sentences whose subject is collision-free); "sentence" (times 1 when
+    # that sentence's subject is collision-free, else 0)
+    subject_reward: Literal["none", "batch", "sentence"] = "batch"
+    validation_images: Count | None = 200
+
+
+class CaptionerEvalSettings(Section):
+    batch_size: Count = 16
+
+
+class CaptionerRunConfig(RunConfig):
+    model: CaptionerConfig = CaptionerConfig()
+    train: CaptionerTrainSettings = CaptionerTrainSettings()
+    eval: CaptionerEvalSettings = CaptionerEvalSettings()

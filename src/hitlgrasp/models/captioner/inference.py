@@ -1,0 +1,70 @@
+"""Explain any image: detect its regions once, then say in words which object the robot will pick.
+
+:class:`Explainer` keeps the detector and the captioner together; :meth:`Explainer.regions` is the expensive
+part and its result can be kept and shared (the scene-graph baseline and re-planning read the same regions).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import torch
+from PIL import Image
+
+from hitlgrasp.data.transforms import image_tensor
+from hitlgrasp.models.captioner.model import Caption, Captioner, pad_regions
+from hitlgrasp.models.captioner.regions import region_inputs
+from hitlgrasp.models.captioner.samples import load_detector
+from hitlgrasp.models.region_detector.model import RegionDetector, Regions
+
+
+@dataclass
+class Explanation:
+    text: str
+    score: float  # the sentence's probability under the captioner
+    log_probability: float
+    regions: Regions  # in the image's own pixels
+
+    def to_json(self) -> dict[str, Any]:
+        return {"text": self.text, "score": round(self.score, 4), "log_probability": round(self.log_probability, 4)}
+
+
+class Explainer:
+    def __init__(self, detector: RegionDetector, captioner: Captioner):
+        self.detector, self.captioner = detector.eval(), captioner.eval()
+
+    @classmethod
+    def load(cls, checkpoint: Path) -> Explainer:
+        """A captioner checkpoint and the region detector it was trained on; ValueError when they disagree."""
+        from hitlgrasp.registry import load
+
+        loaded = load(checkpoint)
+        if loaded.spec.name != "captioner":
+            raise ValueError(f"{checkpoint} is a {loaded.spec.name} checkpoint, not a captioner")
+        m = loaded.model.config
+        detector, sha = load_detector(m.detector)
+        if m.detector_sha256 and sha != m.detector_sha256:
+            raise ValueError(f"the region detector at {m.detector} is not the one {checkpoint} was trained on")
+        return cls(detector, loaded.model)
+
+    @torch.no_grad()
+    def regions(self, image: Image.Image) -> Regions:
+        """The detector's regions in the detector's input pixels."""
+        c = self.detector.config
+        return self.detector.detect(image_tensor(image, c.width, c.height)[None])[0]
+
+    @torch.no_grad()
+    def caption(self, regions: Regions) -> Caption:
+        c = self.detector.config
+        inputs, padding = pad_regions([region_inputs(regions, c.width, c.height, self.captioner.config.class_features)])
+        return self.captioner.beam_search(self.captioner.encode(inputs, padding), padding)[0]
+
+    def explain(self, image: Image.Image) -> Explanation:
+        regions = self.regions(image)
+        caption = self.caption(regions)
+        c = self.detector.config
+        scale = torch.tensor([image.width / c.width, image.height / c.height] * 2)
+        shown = Regions(regions.boxes * scale, regions.labels, regions.scores, regions.features)
+        return Explanation(caption.text, caption.score, caption.log_probability, shown)

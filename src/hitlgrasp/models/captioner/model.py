@@ -1,0 +1,247 @@
+"""The meshed-memory transformer (M², Cornia et al. 2020) as the paper's explainer uses it.
+
+The encoder attends over the regions with learned memory slots added to its keys and values, so that it can
+bring in knowledge the regions do not hold; every encoder layer's output is kept. Each decoder layer reads all
+of them through gated cross-attention (the "mesh"). Sentences come out of beam search with their
+log-probability, which the robot keeps as its confidence in the explanation.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import torch
+import torch.nn.functional as F
+from torch import Tensor, nn
+
+from hitlgrasp.language.words import PAD, UNKNOWN, words
+from hitlgrasp.models.captioner.config import CaptionerConfig
+
+BOS, EOS = "<bos>", "<eos>"
+SPECIAL = (PAD, UNKNOWN, BOS, EOS)
+PAD_ID, UNK_ID, BOS_ID, EOS_ID = range(4)
+
+
+def caption_vocabulary(texts: list[str]) -> tuple[str, ...]:
+    """The special tokens, then every word of the training targets, sorted."""
+    return (*SPECIAL, *sorted({w for t in texts for w in words(t)} - set(SPECIAL)))
+
+
+@dataclass
+class Caption:
+    text: str
+    log_probability: float  # of the whole sentence, end token included
+
+    @property
+    def score(self) -> float:
+        """The sentence's probability under the model: the robot's confidence in its explanation."""
+        return math.exp(self.log_probability)
+
+
+class FeedForward(nn.Module):
+    def __init__(self, d: int, hidden: int, dropout: float):
+        super().__init__()
+        self.body = nn.Sequential(nn.Linear(d, hidden), nn.ReLU(inplace=True), nn.Dropout(dropout),
+                                  nn.Linear(hidden, d), nn.Dropout(dropout))
+        self.norm = nn.LayerNorm(d)
+
+    def forward(self, x: Tensor) -> Tensor:
+        return self.norm(x + self.body(x))
+
+
+class MemoryAttention(nn.Module):
+    """Multi-head self-attention over the regions whose keys and values also hold ``slots`` learned vectors."""
+
+    def __init__(self, d: int, heads: int, slots: int, dropout: float):
+        super().__init__()
+        self.attention = nn.MultiheadAttention(d, heads, dropout=dropout, batch_first=True)
+        self.memory_keys = nn.Parameter(torch.randn(1, slots, d) / math.sqrt(d)) if slots else None
+        self.memory_values = nn.Parameter(torch.randn(1, slots, d) / math.sqrt(slots)) if slots else None
+        self.norm, self.dropout = nn.LayerNorm(d), nn.Dropout(dropout)
+
+    def forward(self, x: Tensor, padding: Tensor) -> Tensor:
+        keys, values, mask = x, x, padding
+        if self.memory_keys is not None:
+            b = len(x)
+            keys = torch.cat([x, self.memory_keys.expand(b, -1, -1)], 1)
+            values = torch.cat([x, self.memory_values.expand(b, -1, -1)], 1)
+            mask = torch.cat([padding, padding.new_zeros(b, self.memory_keys.shape[1])], 1)
+        attended, _ = self.attention(x, keys, values, key_padding_mask=mask, need_weights=False)
+        return self.norm(x + self.dropout(attended))
+
+
+class EncoderLayer(nn.Module):
+    def __init__(self, config: CaptionerConfig):
+        super().__init__()
+        c = config
+        self.attention = MemoryAttention(c.d_model, c.heads, c.memory_slots, c.dropout)
+        self.feedforward = FeedForward(c.d_model, c.feedforward, c.dropout)
+
+    def forward(self, x: Tensor, padding: Tensor) -> Tensor:
+        return self.feedforward(self.attention(x, padding))
+
+
+class MeshedDecoderLayer(nn.Module):
+    """Masked self-attention, then cross-attention to each encoder layer, mixed by learned sigmoid gates."""
+
+    def __init__(self, config: CaptionerConfig):
+        super().__init__()
+        c = config
+        self.self_attention = nn.MultiheadAttention(c.d_model, c.heads, dropout=c.dropout, batch_first=True)
+        self.cross_attention = nn.MultiheadAttention(c.d_model, c.heads, dropout=c.dropout, batch_first=True)
+        self.gates = nn.ModuleList(nn.Linear(2 * c.d_model, c.d_model) for _ in range(c.layers))
+        self.norm_self, self.norm_cross = nn.LayerNorm(c.d_model), nn.LayerNorm(c.d_model)
+        self.dropout = nn.Dropout(c.dropout)
+        self.feedforward = FeedForward(c.d_model, c.feedforward, c.dropout)
+
+    def forward(self, y: Tensor, causal: Tensor, word_padding: Tensor, encoded: list[Tensor],
+                region_padding: Tensor) -> Tensor:
+        attended, _ = self.self_attention(y, y, y, attn_mask=causal, key_padding_mask=word_padding,
+                                          need_weights=False)
+        s = self.norm_self(y + self.dropout(attended))
+        mixed = 0
+        for layer_output, gate in zip(encoded, self.gates):
+            c, _ = self.cross_attention(s, layer_output, layer_output, key_padding_mask=region_padding,
+                                        need_weights=False)
+            mixed = mixed + torch.sigmoid(gate(torch.cat([s, c], -1))) * c
+        mixed = mixed / math.sqrt(len(encoded))
+        return self.feedforward(self.norm_cross(s + self.dropout(mixed)))
+
+
+def positions(length: int, d: int) -> Tensor:
+    """Sinusoidal position encodings (length, d)."""
+    position = torch.arange(length, dtype=torch.float32)[:, None]
+    rate = torch.exp(torch.arange(0, d, 2, dtype=torch.float32) * (-math.log(10000.0) / d))
+    table = torch.zeros(length, d)
+    table[:, 0::2], table[:, 1::2] = torch.sin(position * rate), torch.cos(position * rate)
+    return table
+
+
+class Captioner(nn.Module):
+    def __init__(self, config: CaptionerConfig):
+        super().__init__()
+        if len(config.vocabulary) <= len(SPECIAL) or tuple(config.vocabulary[:4]) != SPECIAL:
+            raise ValueError("the captioner's vocabulary starts with the special tokens and holds words")
+        self.config = config
+        c = config
+        self.ids = {w: i for i, w in enumerate(c.vocabulary)}
+        if c.input_dim <= 0:
+            raise ValueError("model.input_dim is unset (training fills it in from the region detector)")
+        self.project = nn.Sequential(nn.Linear(c.input_dim, c.d_model), nn.ReLU(inplace=True), nn.Dropout(c.dropout),
+                                     nn.LayerNorm(c.d_model))
+        self.encoder = nn.ModuleList(EncoderLayer(c) for _ in range(c.layers))
+        self.embed = nn.Embedding(len(c.vocabulary), c.d_model, padding_idx=PAD_ID)
+        self.register_buffer("position", positions(c.max_words + 2, c.d_model), persistent=False)
+        self.decoder = nn.ModuleList(MeshedDecoderLayer(c) for _ in range(c.layers))
+        self.out = nn.Linear(c.d_model, len(c.vocabulary))
+
+    # ---- encoding ---------------------------------------------------------------------------------------
+    def encode(self, regions: Tensor, padding: Tensor) -> list[Tensor]:
+        """Every encoder layer's output for (B, R, input_dim) regions; ``padding`` (B, R) is True where none."""
+        x = self.project(regions)
+        outputs = []
+        for layer in self.encoder:
+            x = layer(x, padding)
+            outputs.append(x)
+        return outputs
+
+    # ---- decoding ---------------------------------------------------------------------------------------
+    def token_ids(self, text: str) -> list[int]:
+        return [self.ids.get(w, UNK_ID) for w in words(text)][: self.config.max_words]
+
+    def text(self, ids: list[int]) -> str:
+        kept = []
+        for i in ids:
+            if i == EOS_ID:
+                break
+            if i >= len(SPECIAL):
+                kept.append(self.config.vocabulary[i])
+        return " ".join(kept)
+
+    def logits(self, tokens: Tensor, encoded: list[Tensor], region_padding: Tensor) -> Tensor:
+        """(B, T, vocabulary) next-word logits for (B, T) prefixes starting with the start token."""
+        t = tokens.shape[1]
+        y = self.embed(tokens) * math.sqrt(self.config.d_model) + self.position[:t]
+        causal = torch.ones(t, t, dtype=torch.bool, device=tokens.device).triu(1)
+        word_padding = tokens == PAD_ID
+        for layer in self.decoder:
+            y = layer(y, causal, word_padding, encoded, region_padding)
+        return self.out(y)
+
+    def teacher_forced_loss(self, encoded: list[Tensor], region_padding: Tensor, targets: list[list[int]],
+                            owners: Tensor) -> Tensor:
+        """Cross entropy of each target sentence (then the end token) given its image's regions;
+        ``owners[i]`` is the image of ``targets[i]``."""
+        length = max(len(t) for t in targets) + 1
+        inputs = torch.full((len(targets), length), PAD_ID, dtype=torch.long)
+        expected = torch.full((len(targets), length), PAD_ID, dtype=torch.long)
+        for row, ids in enumerate(targets):
+            inputs[row, : len(ids) + 1] = torch.tensor([BOS_ID, *ids])
+            expected[row, : len(ids) + 1] = torch.tensor([*ids, EOS_ID])
+        logits = self.logits(inputs, [e[owners] for e in encoded], region_padding[owners])
+        return F.cross_entropy(logits.reshape(-1, logits.shape[-1]), expected.reshape(-1), ignore_index=PAD_ID)
+
+    def sample(self, encoded: list[Tensor], region_padding: Tensor, count: int, generator: torch.Generator
+               ) -> tuple[list[list[int]], Tensor]:
+        """``count`` sentences sampled per image, image by image (B*count of them), and each one's summed
+        log-probability (with gradient), for self-critical training."""
+        b = len(region_padding)
+        encoded = [e.repeat_interleave(count, 0) for e in encoded]
+        padding = region_padding.repeat_interleave(count, 0)
+        tokens = torch.full((b * count, 1), BOS_ID, dtype=torch.long)
+        total = torch.zeros(b * count)
+        done = torch.zeros(b * count, dtype=torch.bool)
+        for _ in range(self.config.max_words + 1):
+            step = F.log_softmax(self.logits(tokens, encoded, padding)[:, -1], -1)
+            choice = torch.multinomial(step.detach().exp(), 1, generator=generator).squeeze(1)
+            choice = torch.where(done, torch.full_like(choice, PAD_ID), choice)
+            total = total + torch.where(done, torch.zeros_like(total), step.gather(1, choice[:, None]).squeeze(1))
+            tokens = torch.cat([tokens, choice[:, None]], 1)
+            done = done | (choice == EOS_ID)
+            if done.all():
+                break
+        return [row[1:].tolist() for row in tokens], total
+
+    @torch.no_grad()
+    def beam_search(self, encoded: list[Tensor], region_padding: Tensor, beam_size: int | None = None
+                    ) -> list[Caption]:
+        """The most probable sentence per image under beam search, with its log-probability."""
+        k = beam_size or self.config.beam_size
+        b, vocab = len(region_padding), len(self.config.vocabulary)
+        encoded = [e.repeat_interleave(k, 0) for e in encoded]
+        padding = region_padding.repeat_interleave(k, 0)
+        tokens = torch.full((b * k, 1), BOS_ID, dtype=torch.long)
+        scores = torch.full((b, k), float("-inf"))
+        scores[:, 0] = 0.0  # the k beams start identical: keep one
+        done = torch.zeros(b * k, dtype=torch.bool)
+        for _ in range(self.config.max_words + 1):
+            step = F.log_softmax(self.logits(tokens, encoded, padding)[:, -1], -1)
+            step[:, PAD_ID] = step[:, BOS_ID] = float("-inf")
+            finished = torch.full_like(step, float("-inf"))
+            finished[:, PAD_ID] = 0.0  # a finished beam only pads, at no cost
+            step = torch.where(done[:, None], finished, step)
+            total = (scores.reshape(-1, 1) + step).reshape(b, k * vocab)
+            scores, flat = total.topk(k, 1)
+            beam, word = flat // vocab, flat % vocab
+            rows = (torch.arange(b)[:, None] * k + beam).reshape(-1)
+            tokens = torch.cat([tokens[rows], word.reshape(-1, 1)], 1)
+            done = done[rows] | (word.reshape(-1) == EOS_ID)
+            if done.all():
+                break
+        best = scores.argmax(1)
+        return [Caption(self.text(tokens[i * k + int(best[i]), 1:].tolist()), float(scores[i, best[i]]))
+                for i in range(b)]
+
+
+def pad_regions(inputs: list[Tensor]) -> tuple[Tensor, Tensor]:
+    """(B, R, F) regions and (B, R) padding mask from per-image (N_i, F) tensors; an image with no region
+    gets one zero region, so that attention always has something to read."""
+    width = inputs[0].shape[1]
+    count = max(1, max(len(x) for x in inputs))
+    batch = torch.zeros(len(inputs), count, width)
+    padding = torch.ones(len(inputs), count, dtype=torch.bool)
+    for i, x in enumerate(inputs):
+        batch[i, : len(x)] = x
+        padding[i, : max(1, len(x))] = False
+    return batch, padding

@@ -1,0 +1,169 @@
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from click.testing import CliRunner
+
+from hitlgrasp.cli import main
+from hitlgrasp.data.records import SceneRecords
+from hitlgrasp.evaluation.caption_eval import caption_metrics, judge
+from hitlgrasp.models.captioner.config import CaptionerConfig
+from hitlgrasp.models.captioner.model import Captioner, caption_vocabulary, pad_regions
+from hitlgrasp.models.captioner.regions import cached_regions, input_size, region_inputs
+from hitlgrasp.models.captioner.reward import CorpusCiderD, subject_is_free, weighted_rewards
+from hitlgrasp.models.captioner.samples import grasp_targets
+from hitlgrasp.models.region_detector.model import Regions
+from tiny import SAMPLE_SIM
+
+TINY = {"d_model": 32, "layers": 2, "heads": 2, "memory_slots": 4, "feedforward": 64, "max_words": 8,
+        "dropout": 0.0}
+SENTENCES = ["apple on notebook", "tape left of mobile phone", "cup under box"]
+
+
+def tiny_captioner(**overrides) -> Captioner:
+    torch.manual_seed(0)
+    values = {**TINY, "vocabulary": list(caption_vocabulary(SENTENCES)), "input_dim": 12, **overrides}
+    return Captioner(CaptionerConfig.model_validate_json(json.dumps(values)))
+
+
+@pytest.fixture(autouse=True)
+def private_cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("HITLGRASP_CACHE", str(tmp_path / "cache"))
+
+
+def test_padding_regions_change_nothing_and_every_encoder_layer_is_kept():
+    model = tiny_captioner().eval()
+    regions = torch.randn(1, 3, 12)
+    alone, padding = pad_regions([regions[0]])
+    padded, padded_mask = pad_regions([regions[0], torch.randn(5, 12)])
+    a, b = model.encode(alone, padding), model.encode(padded, padded_mask)
+    assert len(a) == 2
+    assert torch.allclose(a[-1][0], b[-1][0, :3], atol=1e-5)
+
+
+def test_learns_one_sentence_and_beam_search_says_it_with_a_high_probability():
+    model = tiny_captioner()
+    regions, padding = pad_regions([torch.randn(4, 12), torch.randn(2, 12)])
+    targets = [model.token_ids(SENTENCES[0]), model.token_ids(SENTENCES[1])]
+    optimiser = torch.optim.Adam(model.parameters(), lr=3e-3)
+    for _ in range(150):
+        loss = model.teacher_forced_loss(model.encode(regions, padding), padding, targets, torch.tensor([0, 1]))
+        optimiser.zero_grad()
+        loss.backward()
+        optimiser.step()
+    model.eval()
+    captions = model.beam_search(model.encode(regions, padding), padding)
+    assert [c.text for c in captions] == SENTENCES[:2]
+    assert all(0.5 < c.score <= 1.0 for c in captions)
+    greedy = model.beam_search(model.encode(regions, padding), padding, beam_size=1)
+    assert [c.text for c in greedy] == SENTENCES[:2]
+
+
+def test_sampled_sentences_carry_a_log_probability_with_gradient():
+    model = tiny_captioner()
+    regions, padding = pad_regions([torch.randn(4, 12)])
+    ids, log_probability = model.sample(model.encode(regions, padding), padding, 3, torch.Generator().manual_seed(0))
+    assert len(ids) == 3 and log_probability.shape == (3,) and (log_probability <= 0).all()
+    log_probability.sum().backward()
+    assert model.out.weight.grad.abs().sum() > 0
+
+
+def test_cider_d_prefers_the_reference_and_subject_weights_follow_the_mode():
+    corpus = [["apple on notebook", "apple sitting on notebook"], ["cup under box"], ["tape left of mobile phone"]]
+    cider = CorpusCiderD(corpus)
+    scores = cider.scores(["apple on notebook", "cup left of apple"], [corpus[0], corpus[0]])
+    assert scores[0] > scores[1] >= 0
+    free = np.array([1.0, 0.0])
+    assert np.allclose(weighted_rewards(scores, free, "none"), scores)
+    assert np.allclose(weighted_rewards(scores, free, "batch"), scores * 0.5)
+    assert np.allclose(weighted_rewards(scores, free, "sentence"), [scores[0], 0.0])
+
+
+def test_the_scene_judges_explanations():
+    record = SceneRecords(SAMPLE_SIM, "train")[0]
+    graph = record.lvmrd.graph
+    right = grasp_targets(record)[0]
+    wrong = next(d.text for d in record.descriptions("robot") if not d.grasp)
+    assert judge(right, record) == (True, True) and subject_is_free(right, record.scene, graph)
+    assert judge(wrong, record)[0] is False
+    assert judge("banana banana", record) == (False, False)
+    others = [r for r in SceneRecords(SAMPLE_SIM, "train") if grasp_targets(r)][1:4]
+    triples = [(record, wrong, grasp_targets(record))] + [(r, grasp_targets(r)[0], grasp_targets(r)) for r in others]
+    metrics = caption_metrics(triples)
+    assert metrics["accuracy"] == 75.0 and metrics["n"] == 4 and metrics["CIDEr-D"] > 0
+
+
+def test_region_inputs_hold_features_box_geometry_and_class():
+    regions = Regions(torch.tensor([[0.0, 0.0, 160.0, 120.0]]), torch.tensor([2]), torch.tensor([0.9]),
+                      torch.ones(1, 5))
+    x = region_inputs(regions, 320, 240, class_features=True)
+    assert x.shape == (1, input_size(5, True))
+    assert torch.allclose(x[0, 5:12], torch.tensor([0, 0, 0.5, 0.5, 0.5, 0.5, 0.25]))
+    assert x[0, 12 + 2] == pytest.approx(0.9) and x[0, 12:].sum() == pytest.approx(0.9)
+
+
+def test_regions_are_detected_once_then_read_from_the_cache(tmp_path):
+    image = tmp_path / "a.jpg"
+    image.write_bytes(b"x")
+
+    class Counting:
+        calls = 0
+
+        def eval(self):
+            return self
+
+        def detect(self, images):
+            Counting.calls += 1
+            return [Regions(torch.zeros(1, 4), torch.zeros(1, dtype=torch.long), torch.ones(1), torch.ones(1, 3))]
+
+    for _ in range(2):
+        found = cached_regions(Counting(), "abc", [image], lambda idx: torch.zeros(len(idx), 3, 4, 4), progress=False)
+        assert len(found) == 1 and found[0].features.shape == (1, 3)
+    assert Counting.calls == 1
+    image.write_bytes(b"xy")  # the image changed: detect again
+    cached_regions(Counting(), "abc", [image], lambda idx: torch.zeros(len(idx), 3, 4, 4), progress=False)
+    assert Counting.calls == 2
+
+
+def test_train_xe_then_scst_evaluate_and_explain_from_the_command_line(tmp_path: Path):
+    config = tmp_path / "tiny.json"
+    config.write_text(json.dumps({"model": TINY, "train": {"epochs": 1, "batch_size": 4, "limit_batches": 2,
+                                                           "validation_images": 2, "warmup_steps": 1}}))
+    runner = CliRunner()
+    xe = tmp_path / "xe"
+    result = runner.invoke(main, ["train", "captioner", "--data", str(SAMPLE_SIM), "--config", str(config),
+                                  "--out", str(xe), "--quiet"])
+    assert result.exit_code == 0, result.output
+    scst = tmp_path / "scst"
+    result = runner.invoke(main, ["train", "captioner", "--data", str(SAMPLE_SIM), "--config", str(config),
+                                  "--set", 'train.phase="scst"', "--set", f'train.init_from="{xe / "best"}"',
+                                  "--out", str(scst), "--quiet"])
+    assert result.exit_code == 0, result.output
+    info = json.loads((scst / "best.json").read_text())
+    assert info["config"]["train"]["phase"] == "scst"
+    assert info["config"]["model"]["vocabulary"] == json.loads((xe / "best.json").read_text())["config"]["model"][
+        "vocabulary"]
+    metrics, predictions = tmp_path / "m.json", tmp_path / "p.jsonl"
+    result = runner.invoke(main, ["eval", "captioner", "--data", str(SAMPLE_SIM), "--checkpoint", str(scst),
+                                  "--json", str(metrics), "--predictions", str(predictions)])
+    assert result.exit_code == 0, result.output
+    assert {"accuracy", "subject_accuracy", "CIDEr-D"} <= set(json.loads(metrics.read_text()))
+    lines = [json.loads(line) for line in predictions.read_text().splitlines()]
+    assert len(lines) == 2 and set(lines[0]) == {"image_id", "text", "score"}
+    image = SAMPLE_SIM / "JPEGImages" / f"{lines[0]['image_id']}.jpg"
+    result = runner.invoke(main, ["explain", str(image), "--checkpoint", str(scst), "--json"])
+    assert result.exit_code == 0, result.output
+    assert set(json.loads(result.output.splitlines()[-1])) == {"text", "score", "log_probability"}
+    broken = tmp_path / "broken.jpg"
+    broken.write_bytes(b"not an image")
+    result = runner.invoke(main, ["explain", str(broken), "--checkpoint", str(scst)])
+    assert result.exit_code == 1 and "Traceback" not in result.output
+
+
+def test_scst_must_start_from_a_captioner(tmp_path: Path):
+    result = CliRunner().invoke(main, ["train", "captioner", "--data", str(SAMPLE_SIM), "--set",
+                                       'train.phase="scst"', "--set", 'train.init_from="weights/region_detector"',
+                                       "--out", str(tmp_path / "run")])
+    assert result.exit_code == 1 and "not a captioner" in result.output
