@@ -11,10 +11,8 @@ from hitlgrasp.data.records import SceneRecords
 from hitlgrasp.evaluation.caption_eval import caption_metrics, judge
 from hitlgrasp.models.captioner.config import CaptionerConfig
 from hitlgrasp.models.captioner.model import Captioner, caption_vocabulary, pad_regions
-from hitlgrasp.models.captioner.regions import cached_regions, input_size, region_inputs
 from hitlgrasp.models.captioner.reward import CorpusCiderD, subject_is_free, weighted_rewards
 from hitlgrasp.models.captioner.samples import grasp_targets
-from hitlgrasp.models.region_detector.model import Regions
 from tiny import SAMPLE_SIM
 
 TINY = {"d_model": 32, "layers": 2, "heads": 2, "memory_slots": 4, "feedforward": 64, "max_words": 8,
@@ -93,38 +91,6 @@ def test_the_scene_judges_explanations():
     triples = [(record, wrong, grasp_targets(record))] + [(r, grasp_targets(r)[0], grasp_targets(r)) for r in others]
     metrics = caption_metrics(triples)
     assert metrics["accuracy"] == 75.0 and metrics["n"] == 4 and metrics["CIDEr-D"] > 0
-
-
-def test_region_inputs_hold_features_box_geometry_and_class():
-    regions = Regions(torch.tensor([[0.0, 0.0, 160.0, 120.0]]), torch.tensor([2]), torch.tensor([0.9]),
-                      torch.ones(1, 5))
-    x = region_inputs(regions, 320, 240, class_features=True)
-    assert x.shape == (1, input_size(5, True))
-    assert torch.allclose(x[0, 5:12], torch.tensor([0, 0, 0.5, 0.5, 0.5, 0.5, 0.25]))
-    assert x[0, 12 + 2] == pytest.approx(0.9) and x[0, 12:].sum() == pytest.approx(0.9)
-
-
-def test_regions_are_detected_once_then_read_from_the_cache(tmp_path):
-    image = tmp_path / "a.jpg"
-    image.write_bytes(b"x")
-
-    class Counting:
-        calls = 0
-
-        def eval(self):
-            return self
-
-        def detect(self, images):
-            Counting.calls += 1
-            return [Regions(torch.zeros(1, 4), torch.zeros(1, dtype=torch.long), torch.ones(1), torch.ones(1, 3))]
-
-    for _ in range(2):
-        found = cached_regions(Counting(), "abc", [image], lambda idx: torch.zeros(len(idx), 3, 4, 4), progress=False)
-        assert len(found) == 1 and found[0].features.shape == (1, 3)
-    assert Counting.calls == 1
-    image.write_bytes(b"xy")  # the image changed: detect again
-    cached_regions(Counting(), "abc", [image], lambda idx: torch.zeros(len(idx), 3, 4, 4), progress=False)
-    assert Counting.calls == 2
 
 
 def test_train_xe_then_scst_evaluate_and_explain_from_the_command_line(tmp_path: Path):

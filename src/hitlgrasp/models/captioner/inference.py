@@ -15,8 +15,8 @@ from PIL import Image
 
 from hitlgrasp.data.transforms import image_tensor
 from hitlgrasp.models.captioner.model import Caption, Captioner, pad_regions
-from hitlgrasp.models.captioner.regions import region_inputs
-from hitlgrasp.models.captioner.samples import load_detector
+from hitlgrasp.models.region_detector.cache import load_detector
+from hitlgrasp.models.region_detector.inputs import region_inputs
 from hitlgrasp.models.region_detector.model import RegionDetector, Regions
 
 

@@ -38,9 +38,10 @@ def training(config: CaptionerRunConfig, data: Path) -> tuple[Any, Any]:
     regions detected once by the configured region detector (cached)."""
     from hitlgrasp.data.records import SceneRecords
     from hitlgrasp.models.captioner.model import caption_vocabulary
-    from hitlgrasp.models.captioner.regions import input_size
-    from hitlgrasp.models.captioner.samples import caption_samples, load_detector
+    from hitlgrasp.models.captioner.samples import caption_samples
     from hitlgrasp.models.captioner.training import CaptionerTask
+    from hitlgrasp.models.region_detector.cache import load_detector
+    from hitlgrasp.models.region_detector.inputs import input_size
 
     config = _starting_config(config)
     m = config.model
@@ -65,8 +66,9 @@ def evaluate(model: Any, config: CaptionerRunConfig, request: EvalRequest) -> Ev
 
     from hitlgrasp.commands.common import ensure_writable_file
     from hitlgrasp.evaluation.caption_eval import caption_metrics
-    from hitlgrasp.models.captioner.samples import caption_samples, load_detector
+    from hitlgrasp.models.captioner.samples import caption_samples
     from hitlgrasp.models.captioner.training import explain_samples
+    from hitlgrasp.models.region_detector.cache import load_detector
 
     predictions = request.options.get("predictions")
     ensure_writable_file(predictions)

@@ -1,9 +1,8 @@
-"""What the captioner reads of an image: the region detector's regions, as one input vector each.
+"""The region detector's regions of a whole split, detected once and cached on disk.
 
-Each region is its detector feature vector, its box geometry (the paper's box features) and, as an option,
-its detected class (one-hot times its score). Detecting is the slow part of explaining an image, so the
-regions of a whole split are cached on disk, keyed by the detector's weights and the images' files: every
-captioner training run and evaluation on that split reads them once.
+Detecting is the slow part of reading an image, so the regions of a split are cached, keyed by the
+detector's weights and the images' files: every captioner and scene-graph training run and evaluation on
+that split reads them once.
 """
 
 from __future__ import annotations
@@ -16,27 +15,11 @@ from pathlib import Path
 import torch
 from torch import Tensor
 
+from hitlgrasp.data.records import SceneRecord
 from hitlgrasp.models.region_detector.model import RegionDetector, Regions
-from hitlgrasp.structures.scene import CLASSES
+from hitlgrasp.paths import PROJECT_ROOT
 
-BOX_FEATURES = 7  # x1, y1, x2, y2, width, height (fractions of the image) and area (of the image)
 CACHE_VERSION = 1
-
-
-def input_size(feature_dim: int, class_features: bool) -> int:
-    return feature_dim + BOX_FEATURES + (len(CLASSES) if class_features else 0)
-
-
-def region_inputs(regions: Regions, width: int, height: int, class_features: bool) -> Tensor:
-    """(N, input_size) float tensor: feature, box geometry in [0, 1] of a ``width`` x ``height`` image, class."""
-    boxes = regions.boxes.float() / torch.tensor([width, height, width, height], dtype=torch.float32)
-    size = (boxes[:, 2:] - boxes[:, :2]).clamp(min=0)
-    parts = [regions.features.float(), boxes, size, (size[:, 0] * size[:, 1])[:, None]]
-    if class_features:
-        onehot = torch.zeros(len(boxes), len(CLASSES))
-        onehot[torch.arange(len(boxes)), regions.labels.long()] = regions.scores.float()
-        parts.append(onehot)
-    return torch.cat(parts, 1)
 
 
 def file_sha256(path: Path) -> str:
@@ -104,3 +87,37 @@ def cached_regions(detector: RegionDetector, detector_sha: str, image_paths: lis
     except OSError:
         pass  # an unwritable cache only costs the next run the detection again
     return found
+
+
+def detector_path(name: str) -> Path:
+    """A checkpoint stem named in a config: absolute, or relative to the project (the committed weights)."""
+    path = Path(name)
+    return path if path.is_absolute() or path.exists() else PROJECT_ROOT / path
+
+
+def load_detector(name: str) -> tuple[RegionDetector, str]:
+    """The region detector a config names and the sha256 of its weights."""
+    from hitlgrasp.engine.checkpoint import paths
+    from hitlgrasp.registry import checkpoint_stem, load
+
+    loaded = load(detector_path(name))
+    if loaded.spec.name != "detector":
+        raise ValueError(f"{name} is a {loaded.spec.name} checkpoint, not a region detector")
+    return loaded.model, file_sha256(paths(checkpoint_stem(detector_path(name)))[0])
+
+
+def split_regions(root: Path, split: str, detector: RegionDetector, detector_sha: str, limit: int | None = None,
+                  progress: bool = True) -> list[tuple[SceneRecord, Regions]]:
+    """Every image of the split (the first ``limit``) with its regions, in the detector's input pixels."""
+    from hitlgrasp.data.detection_dataset import DetectionDataset
+
+    c = detector.config
+    data = DetectionDataset(root, split, c.width, c.height)
+    count = min(limit or len(data), len(data))
+    records = [data.records[i] for i in range(count)]
+
+    def load_images(indices: list[int]) -> Tensor:
+        return torch.stack([data[i].image for i in indices])
+
+    found = cached_regions(detector, detector_sha, [r.image_path for r in records], load_images, progress=progress)
+    return list(zip(records, found))
