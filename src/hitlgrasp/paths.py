@@ -18,3 +18,4 @@ DEFAULT_GRASP_WEIGHTS = {"oracle": WEIGHTS / "grasp_kgpn", "end2end": WEIGHTS / 
 DEFAULT_GROUNDING_WEIGHTS = {"bert": WEIGHTS / "grounding_bert", "transformer": WEIGHTS / "grounding_transformer"}
 DEFAULT_DETECTOR_WEIGHTS = WEIGHTS / "region_detector"
 DEFAULT_CAPTIONER_WEIGHTS = WEIGHTS / "captioner"
+DEFAULT_SCENE_GRAPH_WEIGHTS = WEIGHTS / "scene_graph"

@@ -15,7 +15,7 @@ from PIL import Image
 
 from hitlgrasp.data.transforms import image_tensor
 from hitlgrasp.models.captioner.model import Caption, Captioner, pad_regions
-from hitlgrasp.models.region_detector.cache import load_detector
+from hitlgrasp.models.region_detector.cache import load_matching_detector
 from hitlgrasp.models.region_detector.inputs import region_inputs
 from hitlgrasp.models.region_detector.model import RegionDetector, Regions
 
@@ -44,10 +44,7 @@ class Explainer:
         if loaded.spec.name != "captioner":
             raise ValueError(f"{checkpoint} is a {loaded.spec.name} checkpoint, not a captioner")
         m = loaded.model.config
-        detector, sha = load_detector(m.detector)
-        if m.detector_sha256 and sha != m.detector_sha256:
-            raise ValueError(f"the region detector at {m.detector} is not the one {checkpoint} was trained on")
-        return cls(detector, loaded.model)
+        return cls(load_matching_detector(m.detector, m.detector_sha256)[0], loaded.model)
 
     @torch.no_grad()
     def regions(self, image: Image.Image) -> Regions:

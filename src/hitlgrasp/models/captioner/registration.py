@@ -40,16 +40,17 @@ def training(config: CaptionerRunConfig, data: Path) -> tuple[Any, Any]:
     from hitlgrasp.models.captioner.model import caption_vocabulary
     from hitlgrasp.models.captioner.samples import caption_samples
     from hitlgrasp.models.captioner.training import CaptionerTask
-    from hitlgrasp.models.region_detector.cache import load_detector
+    from hitlgrasp.models.region_detector.cache import load_matching_detector
     from hitlgrasp.models.region_detector.inputs import input_size
 
     config = _starting_config(config)
     m = config.model
     for split in ("train", "val"):
         SceneRecords(data, split).check()
-    detector, sha = load_detector(m.detector)
-    if m.detector_sha256 and m.detector_sha256 != sha:
-        raise ConfigError(f"model.detector: {m.detector} is not the detector these weights were trained on")
+    try:
+        detector, sha = load_matching_detector(m.detector, m.detector_sha256)
+    except ValueError as err:
+        raise ConfigError(f"model.detector: {err}") from None
     train_set = [s for s in caption_samples(data, "train", detector, sha, m.class_features) if s.targets]
     val_set = caption_samples(data, "val", detector, sha, m.class_features, config.train.validation_images)
     vocabulary = m.vocabulary or caption_vocabulary([t for s in train_set for t in s.targets])
@@ -68,14 +69,12 @@ def evaluate(model: Any, config: CaptionerRunConfig, request: EvalRequest) -> Ev
     from hitlgrasp.evaluation.caption_eval import caption_metrics
     from hitlgrasp.models.captioner.samples import caption_samples
     from hitlgrasp.models.captioner.training import explain_samples
-    from hitlgrasp.models.region_detector.cache import load_detector
+    from hitlgrasp.models.region_detector.cache import load_matching_detector
 
     predictions = request.options.get("predictions")
     ensure_writable_file(predictions)
     m = config.model
-    detector, sha = load_detector(m.detector)
-    if m.detector_sha256 and sha != m.detector_sha256:
-        raise ValueError(f"the region detector at {m.detector} is not the one this captioner was trained on")
+    detector, sha = load_matching_detector(m.detector, m.detector_sha256)
     samples = caption_samples(request.data, request.split, detector, sha, m.class_features, request.limit,
                               request.progress)
     if not samples:

@@ -121,3 +121,12 @@ def split_regions(root: Path, split: str, detector: RegionDetector, detector_sha
 
     found = cached_regions(detector, detector_sha, [r.image_path for r in records], load_images, progress=progress)
     return list(zip(records, found))
+
+
+def load_matching_detector(name: str, expected_sha256: str) -> tuple[RegionDetector, str]:
+    """:func:`load_detector`, refusing (ValueError) a detector other than the one a model was trained on
+    (``expected_sha256``; empty: not trained yet, any detector)."""
+    detector, sha = load_detector(name)
+    if expected_sha256 and sha != expected_sha256:
+        raise ValueError(f"the region detector at {name} is not the one these weights were trained on")
+    return detector, sha

@@ -1,0 +1,91 @@
+import json
+from pathlib import Path
+
+import pytest
+import torch
+from click.testing import CliRunner
+
+from hitlgrasp.cli import main
+from hitlgrasp.data.records import SceneRecords
+from hitlgrasp.evaluation.scene_graph_eval import ImageGraph, chosen_is_free, scene_graph_metrics, triple_recall
+from hitlgrasp.models.region_detector.model import Regions
+from hitlgrasp.models.scene_graph.config import PREDICATES, SceneGraphConfig
+from hitlgrasp.models.scene_graph.model import SceneGraphModel, all_pairs
+from hitlgrasp.models.scene_graph.samples import graph_sample, object_boxes
+from hitlgrasp.structures.scene import CLASSES
+from tiny import SAMPLE_SIM
+
+
+@pytest.fixture(autouse=True)
+def private_cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("HITLGRASP_CACHE", str(tmp_path / "cache"))
+
+
+def perfect_regions(record, width=320, height=240) -> Regions:
+    """The true objects as detections, plus one box that overlaps nothing."""
+    boxes = torch.cat([object_boxes(record, width, height), torch.tensor([[0.0, 0.0, 3.0, 3.0]])])
+    labels = torch.tensor([CLASSES.index(o.name) for o in record.scene.objects] + [0])
+    return Regions(boxes, labels, torch.ones(len(boxes)), torch.randn(len(boxes), 8))
+
+
+def test_nodes_match_true_objects_and_pairs_carry_the_scene_graph():
+    record = next(r for r in SceneRecords(SAMPLE_SIM, "train") if r.lvmrd.graph.on)
+    config = SceneGraphConfig(min_score=0.5, max_nodes=30)
+    sample = graph_sample(record, perfect_regions(record), 320, 240, config)
+    assert sample.matched[:-1].tolist() == [o.index for o in record.scene.objects] and sample.matched[-1] == 0
+    free = set(record.lvmrd.collision_free)
+    assert sample.graspable.tolist() == [float(o.index in free) for o in record.scene.objects] + [0.0]
+    subjects, objects = all_pairs(len(sample.matched))
+    predicates = sample.predicates(subjects, objects)
+    upper, lower = next(iter(record.lvmrd.graph.on))
+    row = {int(i): n for n, i in enumerate(sample.matched.tolist()) if i}
+    pair = ((subjects == row[upper]) & (objects == row[lower])).nonzero().item()
+    reverse = ((subjects == row[lower]) & (objects == row[upper])).nonzero().item()
+    assert PREDICATES[predicates[pair]] == "on" and PREDICATES[predicates[reverse]] == "under"
+    assert (predicates[(subjects == len(sample.matched) - 1) | (objects == len(sample.matched) - 1)] == 0).all()
+
+
+def test_message_passing_gives_one_predicate_per_ordered_pair_and_one_score_per_node():
+    torch.manual_seed(0)
+    model = SceneGraphModel(SceneGraphConfig(input_dim=10, hidden=16, rgcn_hidden=8, edge_threshold=0.0))
+    boxes = torch.tensor([[0.1, 0.1, 0.3, 0.3], [0.2, 0.2, 0.4, 0.5], [0.6, 0.1, 0.9, 0.4]])
+    out = model(torch.randn(3, 10), boxes)
+    assert out.predicate_logits.shape == (6, len(PREDICATES)) and out.graspable_logits.shape == (3,)
+    (out.predicate_logits.sum() + out.graspable_logits.sum()).backward()
+    assert model.rgcn[0].weight.grad is not None and model.node_gru.weight_ih.grad.abs().sum() > 0
+    single = model(torch.randn(1, 10), boxes[:1])
+    assert single.predicate_logits.shape == (0, len(PREDICATES)) and single.graspable_logits.shape == (1,)
+
+
+def test_recall_counts_true_triples_among_the_best_and_node_accuracy_the_chosen_box():
+    boxes = torch.tensor([[0.0, 0.0, 10.0, 10.0], [20.0, 0.0, 30.0, 10.0]])
+    subjects, objects = all_pairs(2)
+    probabilities = torch.zeros(2, len(PREDICATES))
+    probabilities[0, PREDICATES.index("left")] = 0.9  # node 0 left of node 1
+    probabilities[1, PREDICATES.index("right")] = 0.8
+    graph = ImageGraph(boxes, torch.tensor([0, 1]), torch.ones(2), subjects, objects, probabilities,
+                       torch.tensor([0.1, 2.0]), boxes, [(0, "left", 1), (1, "right", 0)], [CLASSES[0], CLASSES[1]],
+                       {1})
+    assert triple_recall(graph, 20, 0.5) == 1.0 and triple_recall(graph, 1, 0.5) == 0.5
+    assert chosen_is_free(graph, 0.5)
+    graph.graspable = torch.tensor([2.0, 0.1])
+    assert not chosen_is_free(graph, 0.5)
+    assert scene_graph_metrics([graph])["node_accuracy"] == 0.0
+
+
+def test_train_and_eval_scenegraph_from_the_command_line(tmp_path: Path):
+    config = tmp_path / "tiny.json"
+    config.write_text(json.dumps({"model": {"hidden": 16, "rgcn_hidden": 8},
+                                  "train": {"epochs": 1, "batch_size": 4, "limit_batches": 2,
+                                            "validation_images": 2, "warmup_steps": 1}}))
+    runner = CliRunner()
+    run = tmp_path / "run"
+    result = runner.invoke(main, ["train", "scenegraph", "--data", str(SAMPLE_SIM), "--config", str(config),
+                                  "--out", str(run), "--quiet"])
+    assert result.exit_code == 0, result.output
+    out = tmp_path / "m.json"
+    result = runner.invoke(main, ["eval", "scenegraph", "--data", str(SAMPLE_SIM), "--checkpoint", str(run),
+                                  "--json", str(out)])
+    assert result.exit_code == 0, result.output
+    metrics = json.loads(out.read_text())
+    assert 0 <= metrics["node_accuracy"] <= 100 and "predicate_recall@20" in metrics
