@@ -62,8 +62,12 @@ def test_learns_one_sentence_and_beam_search_says_it_with_a_high_probability():
 def test_sampled_sentences_carry_a_log_probability_with_gradient():
     model = tiny_captioner()
     regions, padding = pad_regions([torch.randn(4, 12)])
-    ids, log_probability = model.sample(model.encode(regions, padding), padding, 3, torch.Generator().manual_seed(0))
-    assert len(ids) == 3 and log_probability.shape == (3,) and (log_probability <= 0).all()
+    encoded = model.encode(regions, padding)
+    ids = model.sample(encoded, padding, 3, torch.Generator().manual_seed(0))
+    assert len(ids) == 3 and all(0 < len(row) <= 9 for row in ids)
+    taken, real = model.sequence_log_probabilities(encoded, padding, ids, torch.zeros(3, dtype=torch.long))
+    log_probability = taken.sum(1)
+    assert log_probability.shape == (3,) and (log_probability <= 0).all() and real.sum() == sum(map(len, ids))
     log_probability.sum().backward()
     assert model.out.weight.grad.abs().sum() > 0
 

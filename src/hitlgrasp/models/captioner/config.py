@@ -26,9 +26,9 @@ class CaptionerConfig(Section):
     layers: Count = 3
     heads: Count = 8
     memory_slots: Annotated[int, Field(ge=0)] = 40  # learned keys and values added to every encoder attention
-    feedforward: Count = 1024
+    feedforward: Count = 512
     dropout: Unit = 0.1
-    max_words: Count = 16
+    max_words: Count = 12
     beam_size: Count = 3
     vocabulary: tuple[str, ...] = ()  # words of the training targets, built at training
 

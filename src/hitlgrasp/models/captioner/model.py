@@ -169,39 +169,50 @@ class Captioner(nn.Module):
             y = layer(y, causal, word_padding, encoded, region_padding)
         return self.out(y)
 
+    def sequence_log_probabilities(self, encoded: list[Tensor], region_padding: Tensor,
+                                   sequences: list[list[int]], owners: Tensor) -> tuple[Tensor, Tensor]:
+        """(S, T) log-probability of each token of each output sequence (the words, then the end token when
+        it has one) given its image's regions, one teacher-forced pass; and the (S, T) mask of real tokens.
+        ``owners[i]`` is the image of ``sequences[i]``."""
+        length = max(1, max(len(seq) for seq in sequences))
+        inputs = torch.full((len(sequences), length), PAD_ID, dtype=torch.long)
+        expected = torch.full((len(sequences), length), PAD_ID, dtype=torch.long)
+        for row, seq in enumerate(sequences):
+            inputs[row, : len(seq)] = torch.tensor([BOS_ID, *seq[:-1]], dtype=torch.long)
+            expected[row, : len(seq)] = torch.tensor(seq, dtype=torch.long)
+        logits = self.logits(inputs, [e[owners] for e in encoded], region_padding[owners])
+        taken = F.log_softmax(logits, -1).gather(2, expected[:, :, None]).squeeze(2)
+        real = expected != PAD_ID
+        return taken * real, real
+
     def teacher_forced_loss(self, encoded: list[Tensor], region_padding: Tensor, targets: list[list[int]],
                             owners: Tensor) -> Tensor:
-        """Cross entropy of each target sentence (then the end token) given its image's regions;
-        ``owners[i]`` is the image of ``targets[i]``."""
-        length = max(len(t) for t in targets) + 1
-        inputs = torch.full((len(targets), length), PAD_ID, dtype=torch.long)
-        expected = torch.full((len(targets), length), PAD_ID, dtype=torch.long)
-        for row, ids in enumerate(targets):
-            inputs[row, : len(ids) + 1] = torch.tensor([BOS_ID, *ids])
-            expected[row, : len(ids) + 1] = torch.tensor([*ids, EOS_ID])
-        logits = self.logits(inputs, [e[owners] for e in encoded], region_padding[owners])
-        return F.cross_entropy(logits.reshape(-1, logits.shape[-1]), expected.reshape(-1), ignore_index=PAD_ID)
+        """Cross entropy per token of each target sentence (then the end token)."""
+        taken, real = self.sequence_log_probabilities(encoded, region_padding, [[*t, EOS_ID] for t in targets],
+                                                      owners)
+        return -taken.sum() / real.sum()
 
+    @torch.no_grad()
     def sample(self, encoded: list[Tensor], region_padding: Tensor, count: int, generator: torch.Generator
-               ) -> tuple[list[list[int]], Tensor]:
-        """``count`` sentences sampled per image, image by image (B*count of them), and each one's summed
-        log-probability (with gradient), for self-critical training."""
+               ) -> list[list[int]]:
+        """``count`` sentences sampled per image, image by image (B*count of them), each up to and with its
+        end token; their log-probabilities come from one teacher-forced pass afterwards, which is far
+        cheaper to differentiate than the sampling loop."""
         b = len(region_padding)
         encoded = [e.repeat_interleave(count, 0) for e in encoded]
         padding = region_padding.repeat_interleave(count, 0)
         tokens = torch.full((b * count, 1), BOS_ID, dtype=torch.long)
-        total = torch.zeros(b * count)
         done = torch.zeros(b * count, dtype=torch.bool)
         for _ in range(self.config.max_words + 1):
-            step = F.log_softmax(self.logits(tokens, encoded, padding)[:, -1], -1)
-            choice = torch.multinomial(step.detach().exp(), 1, generator=generator).squeeze(1)
+            step = F.softmax(self.logits(tokens, encoded, padding)[:, -1], -1)
+            step[:, PAD_ID] = step[:, BOS_ID] = 0.0
+            choice = torch.multinomial(step, 1, generator=generator).squeeze(1)
             choice = torch.where(done, torch.full_like(choice, PAD_ID), choice)
-            total = total + torch.where(done, torch.zeros_like(total), step.gather(1, choice[:, None]).squeeze(1))
             tokens = torch.cat([tokens, choice[:, None]], 1)
             done = done | (choice == EOS_ID)
             if done.all():
                 break
-        return [row[1:].tolist() for row in tokens], total
+        return [[i for i in row[1:].tolist() if i != PAD_ID] for row in tokens]
 
     @torch.no_grad()
     def beam_search(self, encoded: list[Tensor], region_padding: Tensor, beam_size: int | None = None

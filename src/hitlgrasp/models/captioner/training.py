@@ -61,7 +61,10 @@ class CaptionerTask(TrainingTask):
     def _self_critical(self, captioner: Captioner, encoded: list[Tensor], padding: Tensor,
                        batch: list[CaptionSample], generator: torch.Generator) -> dict[str, Tensor]:
         count = self.config.train.samples_per_image
-        ids, log_probability = captioner.sample(encoded, padding, count, generator)
+        ids = captioner.sample(encoded, padding, count, generator)
+        taken, _ = captioner.sequence_log_probabilities(encoded, padding, ids,
+                                                        torch.arange(len(batch)).repeat_interleave(count))
+        log_probability = taken.sum(1)
         texts = [captioner.text(row) for row in ids]
         owners = [s for s in batch for _ in range(count)]
         cider = self.cider.scores(texts, [s.targets for s in owners])
