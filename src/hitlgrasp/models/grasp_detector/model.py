@@ -85,18 +85,38 @@ class GraspDetector(nn.Module):
         return self.loss(images, targets, k_boxes, generator)
 
     @torch.no_grad()
+    def image_features(self, images: Tensor) -> Tensor:
+        """The backbone's C4 map, before k is fused in: all that a re-plan with another k can reuse."""
+        return self.c4((images - self.mean) / self.std)
+
+    @torch.no_grad()
+    def predict_from_features(self, z: Tensor, image_size: tuple[int, int], k_boxes: list[Tensor | None] | None = None,
+                              top: int | None = None) -> list[list[GraspPrediction]]:
+        """:meth:`predict` from :meth:`image_features` of images of ``image_size`` (height, width): a
+        correction's re-plan costs the fusion with the new k and the two heads, not the backbone."""
+        k_list = self._k(k_boxes, len(z))
+        height, width = image_size
+        fused = self.fusion(z, k_list, self.c4.stride, (width, height))
+        image_list = ImageList(z.new_zeros(len(z), 3, height, width), [(height, width)] * len(z))
+        return self._ranked(image_list, fused, k_list, None, width, top)
+
+    @torch.no_grad()
     def predict(self, images: Tensor, k_boxes: list[Tensor | None] | None = None, top: int | None = None,
                 flip_test: bool = False) -> list[list[GraspPrediction]]:
         """Ranked grasps per image, best first (score = mean of grasp and surface confidence). ``flip_test``
         averages each region over the image and its mirror image (twice the second stage's work)."""
+        if not flip_test:
+            return self.predict_from_features(self.image_features(images), tuple(images.shape[2:]), k_boxes, top)
         k_list = self._k(k_boxes, len(images))
-        width, mirrored = images.shape[3], None
-        if flip_test:  # one backbone pass over both views; proposals come from the image itself
-            _, both = self._features(torch.cat([images, images.flip(3)]), k_list + mirror_k(k_list, width))
-            fused, mirrored = both[: len(images)], both[len(images):]
-            image_list = ImageList(images, [(images.shape[2], width)] * len(images))
-        else:
-            image_list, fused = self._features(images, k_list)
+        width = images.shape[3]
+        # one backbone pass over both views; proposals come from the image itself
+        _, both = self._features(torch.cat([images, images.flip(3)]), k_list + mirror_k(k_list, width))
+        fused, mirrored = both[: len(images)], both[len(images):]
+        image_list = ImageList(images, [(images.shape[2], width)] * len(images))
+        return self._ranked(image_list, fused, k_list, mirrored, width, top)
+
+    def _ranked(self, image_list: ImageList, fused: Tensor, k_list: list[Tensor | None], mirrored: Tensor | None,
+                width: int, top: int | None) -> list[list[GraspPrediction]]:
         was_training = self.rpn.training
         self.rpn.eval()
         proposals, _ = self.rpn(image_list, {"0": fused})
