@@ -1,0 +1,59 @@
+"""One image and every part's features of it, computed on first use and shared.
+
+The image encoders (region detector, grounding visual encoder, grasp backbone) run once per image; what a
+person's correction changes (the sentence, hence the box k) re-runs only the text encoder, the grounding
+head and the grasp heads, so that a re-plan takes milliseconds.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import torch
+from PIL import Image
+from torch import Tensor
+
+from hitlgrasp.data.transforms import image_tensor
+from hitlgrasp.models.captioner.model import Caption
+from hitlgrasp.models.region_detector.model import Regions
+from hitlgrasp.pipelines.parts import Parts
+
+
+class SceneFeatures:
+    def __init__(self, image: Image.Image, parts: Parts):
+        self.image, self.parts = image, parts
+        self._cache: dict[object, Any] = {}
+
+    def memo(self, key: object, make: Callable[[], Any]) -> Any:
+        """``make()``, computed once per key for this image (features, and grasps or boxes already asked for)."""
+        if key not in self._cache:
+            self._cache[key] = make()
+        return self._cache[key]
+
+    def regions(self) -> Regions:
+        """The region detector's regions, in the detector's input pixels."""
+        return self.memo("regions", lambda: self.parts.explainer().regions(self.image))
+
+    def caption(self) -> Caption:
+        return self.memo("caption", lambda: self.parts.explainer().caption(self.regions()))
+
+    def grounding_features(self, encoder: str) -> dict[int, Tensor]:
+        def make() -> dict[int, Tensor]:
+            model = self.parts.grounder(encoder).model
+            with torch.no_grad():
+                return model.image_features(image_tensor(self.image, model.config.width, model.config.height)[None])
+
+        return self.memo(f"grounding-{encoder}", make)
+
+    def grasp_input_size(self, with_k: bool) -> tuple[int, int]:
+        c = self.parts.grasp_detector(with_k).config
+        return c.height, c.width
+
+    def grasp_features(self, with_k: bool) -> Tensor:
+        def make() -> Tensor:
+            model = self.parts.grasp_detector(with_k)
+            height, width = self.grasp_input_size(with_k)
+            return model.image_features(image_tensor(self.image, width, height)[None])
+
+        return self.memo(f"grasp-{with_k}", make)

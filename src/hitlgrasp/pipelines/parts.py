@@ -1,0 +1,56 @@
+"""The trained parts the pipelines are composed from, each loaded once, from the committed weights by default."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from hitlgrasp.paths import (
+    DEFAULT_CAPTIONER_WEIGHTS,
+    DEFAULT_GRASP_WEIGHTS,
+    DEFAULT_GROUNDING_WEIGHTS,
+    DEFAULT_SCENE_GRAPH_WEIGHTS,
+)
+
+ENCODERS = ("bert", "transformer")
+
+
+@dataclass
+class Parts:
+    """Checkpoint stems of every part (committed weights unless given); models load on first use."""
+
+    captioner: Path = DEFAULT_CAPTIONER_WEIGHTS
+    grounding: dict[str, Path] = field(default_factory=lambda: dict(DEFAULT_GROUNDING_WEIGHTS))
+    kgpn: Path = DEFAULT_GRASP_WEIGHTS["oracle"]
+    end2end: Path = DEFAULT_GRASP_WEIGHTS["end2end"]
+    scene_graph: Path = DEFAULT_SCENE_GRAPH_WEIGHTS
+    _loaded: dict[str, Any] = field(default_factory=dict, repr=False)
+
+    def _load(self, key: str, stem: Path, task: str) -> Any:
+        if key not in self._loaded:
+            from hitlgrasp.registry import load
+
+            loaded = load(stem)
+            if loaded.spec.name != task:
+                raise ValueError(f"{stem} is a {loaded.spec.name} checkpoint, not {task}")
+            self._loaded[key] = loaded
+        return self._loaded[key]
+
+    def explainer(self) -> Any:
+        """The region detector and captioner (:class:`~hitlgrasp.models.captioner.inference.Explainer`)."""
+        if "explainer" not in self._loaded:
+            from hitlgrasp.models.captioner.inference import Explainer
+
+            self._loaded["explainer"] = Explainer.load(self.captioner)
+        return self._loaded["explainer"]
+
+    def grounder(self, encoder: str) -> Any:
+        """The grounding model of ``encoder`` as loaded (model and config; the threshold is in its eval)."""
+        return self._load(f"grounding-{encoder}", self.grounding[encoder], "grounding")
+
+    def grasp_detector(self, with_k: bool) -> Any:
+        return self._load("kgpn" if with_k else "end2end", self.kgpn if with_k else self.end2end, "grasp").model
+
+    def scene_graph_model(self) -> Any:
+        return self._load("scenegraph", self.scene_graph, "scenegraph").model

@@ -1,0 +1,152 @@
+"""The pipelines: each takes an image (and, where it has one, a person), says which object it chose and why,
+and returns ranked grasps.
+
+- ``End2End``: MultiGrasp over the whole image, no object chosen.
+- ``SceneGraph-Rep``: the scene graph's most graspable node is k for K-GPN.
+- ``SceneText-Transformer`` / ``SceneText-BERT``: the robot's explanation, grounded, is k.
+- ``SceneText-Interv-Oracle``: as SceneText-BERT; where the person intervenes, the true box of a
+  collision-free object is k.
+- ``SceneText-Interv-Transformer`` / ``-BERT``: where the person intervenes, their sentence, grounded, is k.
+- ``SceneText-Ask-BERT``: the robot asks the person only when its confidence (caption probability x
+  grounding score x best grasp score) is below a threshold.
+
+Boxes are in the image's pixels; grasps in the grasp detector's input pixels (the generated images' own).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+
+import torch
+
+from hitlgrasp.models.grasp_detector.model import GraspPrediction
+from hitlgrasp.models.scene_graph.inference import most_graspable
+from hitlgrasp.pipelines.features import SceneFeatures
+from hitlgrasp.pipelines.parts import Parts
+
+Box = list[float]
+
+
+@dataclass(frozen=True)
+class Correction:
+    """What a person gives back: a sentence to ground, or (the oracle) an object's box in image pixels."""
+
+    text: str | None = None
+    box: Box | None = None
+
+
+# a person reads the robot's explanation and corrects it, or returns None to let it go on
+Person = Callable[[str], Correction | None]
+
+
+@dataclass
+class Plan:
+    pipeline: str
+    grasps: list[GraspPrediction]
+    box: Box | None = None  # the k given to K-GPN, image pixels (None: no object chosen)
+    explanation: str | None = None  # what the robot said it would pick
+    explanation_score: float | None = None
+    sentence: str | None = None  # the sentence that was grounded (the robot's or the person's)
+    grounding_score: float | None = None
+    found: bool = True  # False when the grounded sentence's object was not found (then no k)
+    asked: bool = False  # the robot asked the person
+    corrected: bool = False  # the person corrected it
+    confidence: float | None = None  # the asking robot's confidence in its own plan
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def top_grasp_score(self) -> float:
+        return self.grasps[0].score if self.grasps else 0.0
+
+
+class Planner:
+    def __init__(self, parts: Parts | None = None, top: int = 10):
+        self.parts, self.top = parts or Parts(), top
+
+    def features(self, image) -> SceneFeatures:
+        return SceneFeatures(image, self.parts)
+
+    # ---- the parts' steps ------------------------------------------------------------------------------
+    def grasps(self, scene: SceneFeatures, box: Box | None, with_k: bool = True) -> list[GraspPrediction]:
+        """K-GPN's ranked grasps on ``box`` (End2End's with ``with_k`` False), from the cached backbone map."""
+        key = ("grasps", with_k, None if box is None else tuple(round(v, 2) for v in box))
+        return scene.memo(key, lambda: self._grasps(scene, box, with_k))
+
+    def _grasps(self, scene: SceneFeatures, box: Box | None, with_k: bool) -> list[GraspPrediction]:
+        model = self.parts.grasp_detector(with_k)
+        height, width = scene.grasp_input_size(with_k)
+        k = None
+        if with_k and box is not None:
+            sx, sy = width / scene.image.width, height / scene.image.height
+            k = [torch.tensor([box[0] * sx, box[1] * sy, box[2] * sx, box[3] * sy])]
+        return model.predict_from_features(scene.grasp_features(with_k), (height, width), k, top=self.top)[0]
+
+    def ground(self, scene: SceneFeatures, text: str, encoder: str) -> tuple[Box, float, bool]:
+        """(box in image pixels, score, found) of a sentence, from the cached visual features."""
+        return scene.memo(("ground", encoder, text), lambda: self._ground(scene, text, encoder))
+
+    def _ground(self, scene: SceneFeatures, text: str, encoder: str) -> tuple[Box, float, bool]:
+        loaded = self.parts.grounder(encoder)
+        model = loaded.model
+        result = model.ground_features(scene.grounding_features(encoder), torch.tensor([0]), [text],
+                                       loaded.config.eval.threshold)[0]
+        sx, sy = scene.image.width / model.config.width, scene.image.height / model.config.height
+        x1, y1, x2, y2 = result.box
+        return [x1 * sx, y1 * sy, x2 * sx, y2 * sy], result.score, result.found
+
+    # ---- pipelines ------------------------------------------------------------------------------------
+    def end2end(self, scene: SceneFeatures) -> Plan:
+        return Plan("End2End", self.grasps(scene, None, with_k=False))
+
+    def scene_graph(self, scene: SceneFeatures) -> Plan:
+        c = self.parts.explainer().detector.config
+        chosen = most_graspable(self.parts.scene_graph_model(), scene.regions(), c.width, c.height)
+        if chosen is None:
+            return Plan("SceneGraph-Rep", self.grasps(scene, None), found=False)
+        (x1, y1, x2, y2), score = chosen
+        sx, sy = scene.image.width / c.width, scene.image.height / c.height
+        box = [x1 * sx, y1 * sy, x2 * sx, y2 * sy]
+        return Plan("SceneGraph-Rep", self.grasps(scene, box), box=box, grounding_score=score)
+
+    def replan(self, scene: SceneFeatures, text: str, encoder: str = "bert", name: str = "re-plan") -> Plan:
+        """Ground ``text`` and grasp its object, reusing every image feature already computed."""
+        box, score, found = self.ground(scene, text, encoder)
+        return Plan(name, self.grasps(scene, box if found else None), box=box if found else None, sentence=text,
+                    grounding_score=score, found=found)
+
+    def scene_text(self, scene: SceneFeatures, encoder: str) -> Plan:
+        caption = scene.caption()
+        plan = self.replan(scene, caption.text, encoder, f"SceneText-{encoder_name(encoder)}")
+        plan.explanation, plan.explanation_score = caption.text, caption.score
+        plan.confidence = caption.score * (plan.grounding_score or 0.0) * plan.top_grasp_score
+        return plan
+
+    def intervened(self, scene: SceneFeatures, encoder: str, person: Person, oracle: bool = False) -> Plan:
+        """The robot explains; the person may correct it (a sentence, or with ``oracle`` a true box)."""
+        own = self.scene_text(scene, encoder)
+        name = "SceneText-Interv-Oracle" if oracle else f"SceneText-Interv-{encoder_name(encoder)}"
+        correction = person(own.explanation or "")
+        if correction is None:
+            return replace(own, pipeline=name)
+        if oracle and correction.box is not None:
+            fixed = Plan(name, self.grasps(scene, correction.box), box=correction.box)
+        elif correction.text is not None:
+            fixed = self.replan(scene, correction.text, encoder, name)
+        else:
+            return replace(own, pipeline=name)
+        fixed.explanation, fixed.explanation_score, fixed.corrected = own.explanation, own.explanation_score, True
+        return fixed
+
+    def ask(self, scene: SceneFeatures, person: Person, threshold: float, encoder: str = "bert") -> Plan:
+        """SceneText-Ask: asks the person (who may correct it) only when its confidence is below ``threshold``."""
+        own = self.scene_text(scene, encoder)
+        name = f"SceneText-Ask-{encoder_name(encoder)}"
+        if (own.confidence or 0.0) >= threshold:
+            return replace(own, pipeline=name)
+        plan = self.intervened(scene, encoder, person)
+        return replace(plan, pipeline=name, asked=True, confidence=own.confidence)
+
+
+def encoder_name(encoder: str) -> str:
+    return {"bert": "BERT", "transformer": "Transformer"}[encoder]
