@@ -8,6 +8,7 @@ import click
 
 from hitlgrasp.commands.common import RecordingGroup
 from hitlgrasp.commands.data import data
+from hitlgrasp.commands.experiment import experiment
 from hitlgrasp.commands.inference import explain_command, export_command, ground_command
 from hitlgrasp.commands.tasks import evaluate, train
 
@@ -24,7 +25,7 @@ def main(ctx: click.Context, debug: bool) -> None:
     ctx.meta["hitlgrasp.debug"] = debug
 
 
-for command in (data, train, evaluate, ground_command, explain_command, export_command):
+for command in (data, train, evaluate, ground_command, explain_command, export_command, experiment):
     main.add_command(command)
 
 

@@ -1,0 +1,120 @@
+"""``hitlgrasp experiment table1`` and ``hitlgrasp experiment intervention-curve``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import click
+
+from hitlgrasp.commands.common import fail
+from hitlgrasp.paths import CONFIGS
+
+ASK_CONFIG = CONFIGS / "ask.json"
+
+
+def default_ask_threshold() -> float:
+    """The asking robot's operating point, chosen on val (``configs/ask.json``)."""
+    try:
+        return float(json.loads(ASK_CONFIG.read_text())["threshold"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return 0.0
+
+
+def prepare_out(out: Path, names: tuple[str, ...], force: bool) -> list[Path]:
+    """The output files in OUT (created if missing); refuses to overwrite any of them without --force."""
+    if out.exists() and not out.is_dir():
+        fail(f"{out}: exists and is not a folder")
+    targets = [out / name for name in names]
+    existing = [t for t in targets if t.exists()]
+    if existing and not force:
+        fail(f"{existing[0]} exists; pass --force to overwrite it")
+    out.mkdir(parents=True, exist_ok=True)
+    return targets
+
+
+def common_options(command):
+    for option in reversed([
+        click.option("--data", "data_root", required=True, type=click.Path(exists=True, file_okay=False,
+                                                                            path_type=Path)),
+        click.option("--split", default="test", show_default=True, type=click.Choice(["train", "val", "test"])),
+        click.option("--protocol", default="any-free", show_default=True, type=click.Choice(["any-free", "target"]),
+                     help="any-free: a grasp of any collision-free object counts; target: only the scene's "
+                          "designated target object's."),
+        click.option("--out", required=True, type=click.Path(path_type=Path)),
+        click.option("--seed", default=0, show_default=True, help="Seed of the simulated person."),
+        click.option("--limit", type=click.IntRange(1), help="Only the first N scenes of the split."),
+        click.option("--force", is_flag=True, help="Overwrite this command's files in OUT."),
+        click.option("--quiet", is_flag=True, help="No progress bar."),
+    ]):
+        command = option(command)
+    return command
+
+
+@click.group()
+def experiment() -> None:
+    """The paper's experiments, from the committed weights."""
+
+
+@experiment.command("table1")
+@common_options
+@click.option("--intervention-rate", default=1.0, show_default=True, type=click.FloatRange(0, 1),
+              help="Share of wrong explanations the simulated person corrects.")
+@click.option("--ask-threshold", type=click.FloatRange(0, 1),
+              help="SceneText-Ask-BERT asks below this confidence (default: configs/ask.json, chosen on val).")
+def table1_command(data_root: Path, split: str, protocol: str, out: Path, seed: int, limit: int | None,
+                   force: bool, quiet: bool, intervention_rate: float, ask_threshold: float | None) -> None:
+    """Every pipeline of the paper's Table 1 (and the asking robot) on one split: OUT/table1.md and .json;
+    on val also OUT/ask.json, the asking robot's operating point."""
+    from hitlgrasp.data.vmrd import DatasetError
+    from hitlgrasp.engine.checkpoint import CheckpointError
+    from hitlgrasp.experiments.table1 import markdown, outcomes, table
+    from hitlgrasp.pipelines.planner import Planner
+
+    names = ("table1.md", "table1.json") + (("ask.json",) if split == "val" else ())
+    targets = prepare_out(out, names, force)
+    threshold = default_ask_threshold() if ask_threshold is None else ask_threshold
+    try:
+        found = list(outcomes(Planner(), data_root, split, protocol, intervention_rate, seed, threshold, limit,
+                              not quiet))
+        result = table(found, protocol, intervention_rate, threshold)
+    except (DatasetError, CheckpointError) as err:
+        fail([str(p) for p in err.problems] if isinstance(err, DatasetError) else str(err))
+    except ValueError as err:
+        fail(str(err))
+    result |= {"split": split, "data": str(data_root), "seed": seed}
+    targets[0].write_text(markdown(result))
+    targets[1].write_text(json.dumps(result, indent=1))
+    if split == "val":
+        point = result["ask_operating_point"]
+        targets[2].write_text(json.dumps({"threshold": point["threshold"], "chosen_on": f"{data_root} val",
+                                          "asked_percent": point["asked_percent"], "R@1": point["R@1"]}, indent=1))
+    click.echo(markdown(result))
+
+
+@experiment.command("intervention-curve")
+@common_options
+@click.option("--k", default=5, show_default=True, type=click.IntRange(1, 10), help="F1 from P@k and R@k.")
+def curve_command(data_root: Path, split: str, protocol: str, out: Path, seed: int, limit: int | None, force: bool,
+                  quiet: bool, k: int) -> None:
+    """F1 of SceneText-BERT and SceneText-Interv-BERT at intervention rates 0, 25, 50, 75 and 100%:
+    OUT/intervention_curve.md, .json and .png."""
+    from hitlgrasp.data.vmrd import DatasetError
+    from hitlgrasp.engine.checkpoint import CheckpointError
+    from hitlgrasp.experiments.intervention_curve import curve_markdown, intervention_curve, plot_curve
+    from hitlgrasp.pipelines.planner import Planner
+
+    if k not in (1, 3, 5, 10):
+        fail("--k must be 1, 3, 5 or 10 (the metric's cut-offs)")
+    md, js, png = prepare_out(out, ("intervention_curve.md", "intervention_curve.json", "intervention_curve.png"),
+                              force)
+    try:
+        result = intervention_curve(Planner(), data_root, split, k, seed, protocol, limit, not quiet)
+    except (DatasetError, CheckpointError) as err:
+        fail([str(p) for p in err.problems] if isinstance(err, DatasetError) else str(err))
+    except ValueError as err:
+        fail(str(err))
+    md.write_text(curve_markdown(result))
+    js.write_text(json.dumps(result, indent=1))
+    plot_curve(result, png)
+    click.echo(curve_markdown(result))
