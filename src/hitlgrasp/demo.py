@@ -1,94 +1,77 @@
-"""``hitlgrasp demo``: the most complete thing that works on the bundled sample scenes."""
+"""``hitlgrasp demo``: the real loop on the bundled sample scenes, with the committed weights.
+
+For each scene the robot explains which object it will pick (captioner) and how sure it is; when it is
+unsure it asks, and a simulated person reads the explanation and corrects it when it is wrong; the sentence
+is grounded to a box (BERT) and K-GPN grasps that box. Nothing in the loop sees a ground-truth box; the
+labels are used only afterwards, to say whether the outcome was right.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import click
-import torch
 from PIL import ImageDraw
 
-from hitlgrasp.data.draw import draw_grasp, render_scene
-from hitlgrasp.data.grasp_dataset import grasp_sample
+from hitlgrasp.commands.experiment import default_ask_threshold
+from hitlgrasp.data.draw import draw_grasp
 from hitlgrasp.data.records import SceneRecord, SceneRecords
 from hitlgrasp.data.validate import validate_root
-from hitlgrasp.evaluation.metrics import box_iou
-from hitlgrasp.language.checker import DescriptionError, check_description
-from hitlgrasp.models.grounding.inference import ground_image
-from hitlgrasp.paths import DEFAULT_GRASP_WEIGHTS, DEFAULT_GROUNDING_WEIGHTS, SAMPLES
-from hitlgrasp.registry import LoadedModel, load
+from hitlgrasp.evaluation.caption_eval import judge
+from hitlgrasp.paths import SAMPLES
+from hitlgrasp.pipelines.planner import Plan, Planner
+from hitlgrasp.pipelines.simulated_human import SimulatedHuman
 from hitlgrasp.structures.grasp import matches_any
 
-PREDICTED = (255, 0, 255)
-RELATION_TEXT = {"on": "on", "under": "under", "left": "left of", "right": "right of"}
+PREDICTED, BOX = (255, 0, 255), (0, 160, 255)
 
 
-def load_committed(stem: Path) -> LoadedModel | None:
-    """Committed weights, or None when they have not been trained yet."""
-    return load(stem) if stem.with_suffix(".json").exists() else None
+def outcome(plan: Plan, record: SceneRecord, planner: Planner) -> str:
+    """Whether the best grasp matches a labelled grasp of a collision-free object (said after the fact)."""
+    if not plan.grasps:
+        return "no grasp"
+    c = planner.parts.grasp_detector(True).config
+    sx, sy = c.width / record.scene.width, c.height / record.scene.height
+    free = set(record.lvmrd.collision_free)
+    truths = [g.scaled(sx, sy) for o in record.scene.objects if o.index in free
+              for g in record.scene.grasps_of(o.index)]
+    right = matches_any(plan.grasps[0].grasp, truths)
+    return "a correct collision-free grasp" if right else "not a labelled free grasp"
 
 
-def ground_correction(grounder: LoadedModel, record: SceneRecord, text: str, subject: int) -> list[float] | None:
-    """Ground a person's sentence with the committed grounding model; the box (image pixels) or None."""
-    answer = ground_image(grounder.model, record.load_image(), text, grounder.config.eval.threshold)
-    if not answer["found"]:
-        click.echo(f"  grounding ({grounder.config.model.encoder}): not found (score {answer['score']:.2f})")
-        return None
-    overlap = box_iou(answer["box"], list(record.scene.object(subject).box))
-    click.echo(f"  grounding ({grounder.config.model.encoder}): box {[round(v) for v in answer['box']]}, score "
-               f"{answer['score']:.2f}, IoU {overlap:.2f} with the {record.scene.object(subject).name}'s box")
-    return answer["box"]
-
-
-def grasp_on(detector: LoadedModel, record: SceneRecord, k_box: list[float], subject: int, how: str,
-             canvas) -> None:
-    """K-GPN's best grasp with ``k_box`` (image pixels) as k, judged against the subject's labelled grasps."""
-    width, height = detector.config.model.width, detector.config.model.height
-    sample = grasp_sample(record, width, height)
-    sx, sy = width / record.scene.width, height / record.scene.height
-    k = torch.tensor([k_box[0] * sx, k_box[1] * sy, k_box[2] * sx, k_box[3] * sy])
-    top = detector.model.predict(sample.image[None], [k], top=1, flip_test=detector.config.eval.flip_test)[0]
-    if not top:
+def run_scene(planner: Planner, record: SceneRecord, threshold: float, out: Path) -> None:
+    image = record.load_image()
+    scene = planner.features(image)
+    click.echo(f"scene {record.root.name}/{record.image_id}")
+    person = SimulatedHuman(record, rate=1.0)
+    own = planner.scene_text(scene, "bert")
+    right = judge(own.explanation or "", record)[0]
+    click.echo(f"  robot says: '{own.explanation}' (sentence probability {own.explanation_score:.2f}, plan "
+               f"confidence {own.confidence:.3f}; the labels say it is {'right' if right else 'wrong'})")
+    plan = planner.ask(scene, person, threshold)
+    if plan.asked:
+        click.echo(f"  the robot is unsure (confidence below {threshold:.3f}) and asks")
+        click.echo(f"  the person types: '{plan.sentence}'" if plan.corrected else "  the person agrees")
+    else:
+        click.echo("  the robot is sure enough and goes on")
+    if plan.box is None:
+        click.echo(f"  grounding (bert): '{plan.sentence}' not found (score {plan.grounding_score:.2f}); no k")
+    else:
+        click.echo(f"  grounding (bert): '{plan.sentence}' -> box {[round(v) for v in plan.box]} "
+                   f"(score {plan.grounding_score:.2f})")
+    canvas = image.convert("RGB").copy()
+    draw = ImageDraw.Draw(canvas)
+    if plan.box is not None:
+        draw.rectangle(plan.box, outline=BOX, width=2)
+    if plan.grasps:
+        best = plan.grasps[0]
+        c = planner.parts.grasp_detector(True).config
+        g = best.grasp.scaled(image.width / c.width, image.height / c.height)
+        draw_grasp(draw, g, PREDICTED)
+        click.echo(f"  K-GPN grasp: x {g.x:.0f} y {g.y:.0f} theta {g.theta:.0f} w {g.w:.0f} h {g.h:.0f}, "
+                   f"score {best.score:.2f}: {outcome(plan, record, planner)}")
+    else:
         click.echo("  K-GPN: no grasp")
-        return
-    best, name = top[0], record.scene.object(subject).name
-    truths = [g.scaled(sx, sy) for g in record.scene.grasps_of(subject)]
-    verdict = "correct" if matches_any(best.grasp, truths) else "not matching a labelled grasp"
-    g = best.grasp.scaled(1 / sx, 1 / sy)
-    click.echo(f"  K-GPN grasp for the {name} (k = {how}): x {g.x:.0f} y {g.y:.0f} theta {g.theta:.0f} "
-               f"w {g.w:.0f} h {g.h:.0f}, score {best.score:.2f}, {verdict}")
-    draw_grasp(ImageDraw.Draw(canvas), g, PREDICTED)
-
-
-def explain_scene(record: SceneRecord, out: Path, detector: LoadedModel | None,
-                  grounder: LoadedModel | None = None) -> None:
-    scene, lvmrd = record.scene, record.lvmrd
-    canvas = render_scene(record.load_image(), scene, lvmrd)
-    click.echo(f"scene {record.root.name}/{record.image_id}: {', '.join(o.name for o in scene.objects)}")
-    spoken = lvmrd.grasp_descriptions()
-    if not spoken:
-        click.echo("  no collision-free object to describe")
-        return
-    said = spoken[0]
-    click.echo(f"  robot says: '{said.text}'")
-    target, k_box, how = said.subject, list(scene.object(said.subject).box), "its labelled box"
-    human = [d for d in record.descriptions("human") if d.grasp]
-    if human:
-        typed = human[0]
-        try:
-            result = check_description(typed.text, scene, lvmrd.graph)
-            free = "collision-free" if result.subject_collision_free else "not collision-free"
-            click.echo(f"  a person types '{typed.text}': read as {result.parsed.subject} "
-                       f"{RELATION_TEXT[result.parsed.relation]} {result.parsed.object}; "
-                       f"{'true' if result.true else 'false'} here, subject {free}")
-        except DescriptionError as err:
-            click.echo(f"  a person types '{typed.text}': not understood ({err})")
-        if grounder is not None:
-            grounded = ground_correction(grounder, record, typed.text, typed.subject)
-            if grounded is not None:
-                target, k_box, how = typed.subject, grounded, "the grounded box"
-    if detector is not None:
-        grasp_on(detector, record, k_box, target, how, canvas)
     picture = out / f"{record.root.name}_{record.image_id}.png"
     canvas.save(picture)
     click.echo(f"  drawn: {picture}")
@@ -100,11 +83,7 @@ def run_demo(out: Path) -> None:
         report = validate_root(SAMPLES / domain)
         status = "valid" if report.ok else f"INVALID ({len(report.problems)} problems)"
         click.echo(f"sample {domain}: {report.summary()} - {status}")
-    detector = load_committed(DEFAULT_GRASP_WEIGHTS["oracle"])
-    grounder = load_committed(DEFAULT_GROUNDING_WEIGHTS["bert"])
-    if detector is None:
-        click.echo("no trained grasp weights in weights/ yet: showing labels and language only")
-    for record in SceneRecords(SAMPLES / "sim")[:3]:
-        explain_scene(record, out, detector, grounder)
-    click.echo(f"labels drawn in colour per object (grasps green = surface, red = covered); "
-               f"the detector's grasp in magenta. Pictures in {out}/")
+    planner, threshold = Planner(), default_ask_threshold()
+    for record in SceneRecords(SAMPLES / "sim", "test")[:2] + SceneRecords(SAMPLES / "sim", "val")[:1]:
+        run_scene(planner, record, threshold, out)
+    click.echo(f"the grounded box in blue, K-GPN's best grasp in magenta. Pictures in {out}/")
