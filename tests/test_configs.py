@@ -5,11 +5,12 @@ import pytest
 from hitlgrasp.config import load_run_config
 from hitlgrasp.models.grasp_detector import GraspDetector, GraspRunConfig
 from hitlgrasp.paths import CONFIGS
-from hitlgrasp.registry import get_task
+from hitlgrasp.registry import get_task, tasks
 
-FILES = sorted(CONFIGS.rglob("*.json"))
-# the issues' training budgets on 2 cores (the detector shares 75 minutes with the captioner)
-BUDGET_MINUTES = {"grasp": 60, "grounding": 45, "detector": 45}
+# run configs are named after their task (configs/ask.json is the asking robot's operating point)
+FILES = sorted(p for p in CONFIGS.rglob("*.json") if p.stem.split("_")[0] in tasks())
+# the issues' training budgets on 2 cores (the detector and the captioner share 75 minutes)
+BUDGET_MINUTES = {"grasp": 60, "grounding": 45, "detector": 45, "captioner": 35, "scenegraph": 30}
 
 
 def test_configs_are_found():

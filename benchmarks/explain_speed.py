@@ -1,0 +1,48 @@
+"""Time to explain one image: the region detector and the captioner's beam search (issue target: 60 ms).
+
+    .venv/bin/python benchmarks/explain_speed.py --data data/sim [--checkpoint CKPT] [--threads 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from pathlib import Path
+
+import torch
+
+from hitlgrasp.data.records import SceneRecords
+from hitlgrasp.models.captioner.inference import Explainer
+from hitlgrasp.paths import DEFAULT_CAPTIONER_WEIGHTS
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--data", type=Path, required=True)
+    parser.add_argument("--split", default="test")
+    parser.add_argument("--checkpoint", type=Path, default=DEFAULT_CAPTIONER_WEIGHTS)
+    parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--limit", type=int, default=100)
+    args = parser.parse_args()
+    torch.set_num_threads(args.threads)
+    explainer = Explainer.load(args.checkpoint)
+    records = SceneRecords(args.data, args.split)
+    whole, detect = [], []
+    for i in range(min(args.limit, len(records))):
+        image = records[i].load_image()
+        start = time.perf_counter()
+        regions = explainer.regions(image)
+        middle = time.perf_counter()
+        explainer.caption(regions)
+        end = time.perf_counter()
+        whole.append(end - start)
+        detect.append(middle - start)
+    whole, detect = whole[1:], detect[1:]  # the first call warms up
+    print(f"explain: median {1000 * statistics.median(whole):.1f} ms per image (p90 "
+          f"{1000 * sorted(whole)[int(0.9 * (len(whole) - 1))]:.1f}), of which the detector "
+          f"{1000 * statistics.median(detect):.1f} ms; {len(whole)} images, {args.threads} threads")
+
+
+if __name__ == "__main__":
+    main()

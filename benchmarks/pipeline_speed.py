@@ -1,0 +1,55 @@
+"""One scene through SceneText-BERT (explain, ground, grasp; target 100 ms) and a person's correction
+re-planned from the cached image features (ground the new sentence, grasp its box; target 30 ms).
+
+    .venv/bin/python benchmarks/pipeline_speed.py --data data/sim [--threads 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from pathlib import Path
+
+import torch
+
+from hitlgrasp.data.records import SceneRecords
+from hitlgrasp.pipelines.planner import Planner
+from hitlgrasp.pipelines.simulated_human import SimulatedHuman
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--data", type=Path, required=True)
+    parser.add_argument("--split", default="test")
+    parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--limit", type=int, default=100)
+    args = parser.parse_args()
+    torch.set_num_threads(args.threads)
+    planner = Planner()
+    records = SceneRecords(args.data, args.split)
+    scene_times, replan_times = [], []
+    for i in range(min(args.limit, len(records))):
+        record = records[i]
+        image = record.load_image()
+        start = time.perf_counter()
+        plan = planner.scene_text(planner.features(image), "bert")
+        scene_times.append(time.perf_counter() - start)
+        scene = planner.features(image)
+        planner.scene_text(scene, "bert")
+        correction = SimulatedHuman(record).correction()
+        if correction is None or correction.text is None:
+            continue
+        start = time.perf_counter()
+        planner.replan(scene, correction.text, "bert")
+        replan_times.append(time.perf_counter() - start)
+        del plan
+    scene_times, replan_times = scene_times[1:], replan_times[1:]  # the first calls warm up
+    print(f"SceneText-BERT: median {1000 * statistics.median(scene_times):.1f} ms per scene (p90 "
+          f"{1000 * sorted(scene_times)[int(0.9 * (len(scene_times) - 1))]:.1f}); a correction's re-plan from "
+          f"cached features: median {1000 * statistics.median(replan_times):.1f} ms; {len(scene_times)} scenes, "
+          f"{args.threads} threads")
+
+
+if __name__ == "__main__":
+    main()
