@@ -32,6 +32,7 @@ def main() -> None:
     for i in range(min(args.limit, len(records))):
         record = records[i]
         image = record.load_image()
+        planner.parts.grounder("bert").model._text_cache.clear()
         start = time.perf_counter()
         plan = planner.scene_text(planner.features(image), "bert")
         scene_times.append(time.perf_counter() - start)
@@ -40,6 +41,7 @@ def main() -> None:
         correction = SimulatedHuman(record).correction()
         if correction is None or correction.text is None:
             continue
+        planner.parts.grounder("bert").model._text_cache.clear()  # a new sentence: its text encoding counts
         start = time.perf_counter()
         planner.replan(scene, correction.text, "bert")
         replan_times.append(time.perf_counter() - start)
