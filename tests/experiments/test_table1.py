@@ -1,0 +1,64 @@
+"""``hitlgrasp experiment table1`` and ``intervention-curve`` on two bundled scenes, committed weights."""
+
+import json
+from pathlib import Path
+
+from click.testing import CliRunner
+
+from hitlgrasp.cli import main
+from hitlgrasp.experiments.table1 import ROWS, SceneOutcome, ask_curve, operating_point
+from hitlgrasp.models.grasp_detector.model import GraspPrediction
+from hitlgrasp.pipelines.planner import Plan
+from hitlgrasp.structures.grasp import Grasp
+from tiny import SAMPLE_SIM
+
+
+def test_table1_writes_every_row_and_refuses_to_overwrite(tmp_path: Path, monkeypatch):
+    monkeypatch.setenv("HITLGRASP_CACHE", str(tmp_path / "cache"))
+    out = tmp_path / "t1"
+    args = ["experiment", "table1", "--data", str(SAMPLE_SIM), "--split", "val", "--out", str(out), "--quiet"]
+    result = CliRunner().invoke(main, args)
+    assert result.exit_code == 0, result.output
+    table = json.loads((out / "table1.json").read_text())
+    assert set(table["rows"]) == set(ROWS) and table["protocol"] == "any-free"
+    assert {"R@1", "P@10", "chosen_free_percent", "R@1_stacks"} <= set(table["rows"]["End2End"])
+    assert "asked_percent" in table["rows"]["SceneText-Ask-BERT"]
+    assert (out / "table1.md").read_text().count("| SceneText") == 8
+    assert "threshold" in json.loads((out / "ask.json").read_text())
+    again = CliRunner().invoke(main, args)
+    assert again.exit_code == 1 and "--force" in again.output
+
+
+def test_intervention_curve_writes_table_json_and_plot(tmp_path: Path, monkeypatch):
+    monkeypatch.setenv("HITLGRASP_CACHE", str(tmp_path / "cache"))
+    out = tmp_path / "curve"
+    result = CliRunner().invoke(main, ["experiment", "intervention-curve", "--data", str(SAMPLE_SIM), "--split",
+                                       "val", "--out", str(out), "--quiet"])
+    assert result.exit_code == 0, result.output
+    curve = json.loads((out / "intervention_curve.json").read_text())
+    assert [r["rate"] for r in curve["rows"]] == [0.0, 0.25, 0.5, 0.75, 1.0]
+    assert curve["rows"][0]["SceneText-BERT"] == curve["rows"][0]["SceneText-Interv-BERT"]
+    assert (out / "intervention_curve.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def outcome(confidence: float, own_right: bool, fixed_right: bool) -> SceneOutcome:
+    truth = Grasp(50, 50, 0, 20, 10)
+    miss = Grasp(200, 150, 90, 20, 10)
+
+    def plan(name: str, right: bool, conf: float | None = None) -> Plan:
+        return Plan(name, [GraspPrediction(truth if right else miss, 0.9, 0.9, 0.9)], confidence=conf)
+
+    return SceneOutcome("x", {"SceneText-BERT": plan("SceneText-BERT", own_right, confidence),
+                              "SceneText-Interv-BERT": plan("SceneText-Interv-BERT", fixed_right)},
+                        [truth], [], [], False)
+
+
+def test_the_asking_robot_asks_the_least_confident_first_and_stops_when_close_enough():
+    scenes = [outcome(0.1, False, True), outcome(0.9, True, True), outcome(0.2, False, False),
+              outcome(0.8, True, True)]
+    curve = ask_curve(scenes, steps=4)
+    assert [p["R@1"] for p in curve] == [50.0, 75.0, 75.0, 75.0, 75.0]
+    assert curve[1]["asked_percent"] == 25.0 and 0.1 <= curve[1]["threshold"] < 0.2
+    point = operating_point(curve, full=75.0)
+    assert point["asked_percent"] == 25.0
+    assert operating_point(curve, full=90.0)["asked_percent"] == 100.0

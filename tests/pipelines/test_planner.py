@@ -1,0 +1,53 @@
+"""The pipelines with the committed weights on bundled scenes: each plan is what its pipeline promises."""
+
+import pytest
+
+from hitlgrasp.data.records import SceneRecords
+from hitlgrasp.pipelines.planner import Correction, Planner
+from hitlgrasp.pipelines.simulated_human import SimulatedHuman, target_object
+from tiny import SAMPLE_SIM
+
+
+@pytest.fixture(scope="module")
+def planner():
+    return Planner()
+
+
+@pytest.fixture(autouse=True)
+def private_cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("HITLGRASP_CACHE", str(tmp_path / "cache"))
+
+
+def test_every_pipeline_plans_and_a_correction_reuses_the_image_features(planner):
+    record = SceneRecords(SAMPLE_SIM, "test")[0]
+    scene = planner.features(record.load_image())
+    assert planner.end2end(scene).box is None and planner.end2end(scene).grasps
+    graph = planner.scene_graph(scene)
+    assert graph.box is not None and len(graph.box) == 4
+    own = planner.scene_text(scene, "bert")
+    assert own.explanation and 0 <= own.explanation_score <= 1 and own.confidence is not None
+    cached = set(scene._cache)
+    fixed = planner.intervened(scene, "bert", lambda explanation: Correction("the apple on the left of the cup"))
+    assert fixed.corrected and fixed.sentence == "the apple on the left of the cup"
+    new = set(scene._cache) - cached
+    assert all(key[0] in ("ground", "grasps") for key in new)  # no image encoder ran again
+    oracle_box = list(record.scene.objects[0].box)
+    oracle = planner.intervened(scene, "bert", lambda explanation: Correction(None, oracle_box), oracle=True)
+    assert oracle.box == oracle_box and oracle.pipeline == "SceneText-Interv-Oracle"
+    assert planner.ask(scene, lambda e: None, threshold=0.0).asked is False
+    assert planner.ask(scene, lambda e: None, threshold=1.1).asked is True
+
+
+def test_the_simulated_person_corrects_only_wrong_explanations_at_its_rate():
+    record = next(r for r in SceneRecords(SAMPLE_SIM, "train") if r.lvmrd.grasp_descriptions())
+    right = record.lvmrd.grasp_descriptions()[0].text
+    person = SimulatedHuman(record, rate=1.0)
+    assert person(right) is None
+    correction = person("banana under banana")
+    target = target_object(record)
+    assert correction is not None and correction.box == list(record.scene.object(target).box)
+    assert SimulatedHuman(record, rate=0.0)("banana under banana") is None
+    heldout = SimulatedHuman(record, rate=1.0, phrasing="heldout")("banana under banana")
+    assert heldout is not None and heldout.text != correction.text
+    with pytest.raises(ValueError):
+        SimulatedHuman(record, rate=1.5)
