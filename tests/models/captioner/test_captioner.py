@@ -81,6 +81,7 @@ def test_cider_d_prefers_the_reference_and_subject_weights_follow_the_mode():
     assert np.allclose(weighted_rewards(scores, free, "none"), scores)
     assert np.allclose(weighted_rewards(scores, free, "batch"), scores * 0.5)
     assert np.allclose(weighted_rewards(scores, free, "sentence"), [scores[0], 0.0])
+    assert np.allclose(weighted_rewards(scores, free, "checked", np.array([0.0, 1.0])), [0.0, scores[1]])
 
 
 def test_the_scene_judges_explanations():

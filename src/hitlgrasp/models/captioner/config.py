@@ -41,8 +41,9 @@ class CaptionerTrainSettings(TrainSettings):
     samples_per_image: Annotated[int, Field(ge=2)] = 5  # sentences sampled per image (scst; their mean is the baseline)
     # how the CIDEr-D reward is weighted by subjects (scst): "none" (plain CIDEr-D); "batch" (the paper: times
     # the share of the batch's sampled sentences whose subject is collision-free); "sentence" (times 1 when
-    # that sentence's subject is collision-free, else 0)
-    subject_reward: Literal["none", "batch", "sentence"] = "batch"
+    # that sentence's subject is collision-free, else 0); "checked" (times 1 when the sentence checker finds
+    # the sentence true in the scene with a collision-free subject, else 0)
+    subject_reward: Literal["none", "batch", "sentence", "checked"] = "batch"
     validation_images: Count | None = 200
 
 

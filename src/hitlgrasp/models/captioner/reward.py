@@ -57,10 +57,16 @@ def subject_is_free(text: str, scene: Scene, graph: SceneGraph) -> bool:
     return any(o.name == subject and o.index in free for o in scene.objects)
 
 
-def weighted_rewards(cider: np.ndarray, subject_free: np.ndarray, mode: str) -> np.ndarray:
-    """CIDEr-D as the self-critical reward, weighted by subjects as ``mode`` says (see the config)."""
+def weighted_rewards(cider: np.ndarray, subject_free: np.ndarray, mode: str,
+                     checked: np.ndarray | None = None) -> np.ndarray:
+    """CIDEr-D as the self-critical reward, weighted as ``mode`` says (see the config); ``checked``: whether
+    each sentence is true with a collision-free subject (for "checked")."""
     if mode == "batch":
         return cider * float(subject_free.mean())
     if mode == "sentence":
         return cider * subject_free
+    if mode == "checked":
+        if checked is None:
+            raise ValueError("the checked reward needs each sentence's verdict")
+        return cider * checked
     return cider

@@ -10,7 +10,7 @@ import torch
 from torch import Tensor, nn
 
 from hitlgrasp.engine.trainer import TrainingTask
-from hitlgrasp.evaluation.caption_eval import caption_metrics
+from hitlgrasp.evaluation.caption_eval import caption_metrics, judge
 from hitlgrasp.models.captioner.config import CaptionerRunConfig
 from hitlgrasp.models.captioner.model import Caption, Captioner, pad_regions
 from hitlgrasp.models.captioner.reward import CorpusCiderD, subject_is_free, weighted_rewards
@@ -68,9 +68,16 @@ class CaptionerTask(TrainingTask):
         texts = [captioner.text(row) for row in ids]
         owners = [s for s in batch for _ in range(count)]
         cider = self.cider.scores(texts, [s.targets for s in owners])
-        free = np.array([subject_is_free(t, s.record.scene, s.record.lvmrd.graph) for t, s in zip(texts, owners)],
-                        dtype=np.float64)
-        reward = torch.from_numpy(weighted_rewards(cider, free, self.config.train.subject_reward)).float()
+        mode = self.config.train.subject_reward
+        if mode == "checked":
+            verdicts = [judge(t, s.record) for t, s in zip(texts, owners)]
+            free = np.array([v[1] for v in verdicts], dtype=np.float64)
+            checked = np.array([v[0] for v in verdicts], dtype=np.float64)
+        else:
+            free = np.array([subject_is_free(t, s.record.scene, s.record.lvmrd.graph) for t, s in zip(texts, owners)],
+                            dtype=np.float64)
+            checked = None
+        reward = torch.from_numpy(weighted_rewards(cider, free, mode, checked)).float()
         reward = reward.view(len(batch), count)
         advantage = (reward - reward.mean(1, keepdim=True)).view(-1)  # the image's mean sample is the baseline
         loss = -(advantage * log_probability).mean()
