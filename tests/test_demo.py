@@ -13,5 +13,5 @@ def test_demo_explains_asks_grounds_and_grasps_three_scenes(tmp_path: Path, monk
     assert result.exit_code == 0, result.output
     assert result.output.count("robot says") == 3
     assert result.output.count("grounding (bert)") == 3
-    assert result.output.count("asks") + result.output.count("goes on") == 3
+    assert result.output.count("and asks\n") + result.output.count("and goes on\n") == 3
     assert len(list(tmp_path.glob("sim_*.png"))) == 3
