@@ -46,13 +46,13 @@ class Explainer:
         m = loaded.model.config
         return cls(load_matching_detector(m.detector, m.detector_sha256)[0], loaded.model)
 
-    @torch.no_grad()
+    @torch.inference_mode()
     def regions(self, image: Image.Image) -> Regions:
         """The detector's regions in the detector's input pixels."""
         c = self.detector.config
         return self.detector.detect(image_tensor(image, c.width, c.height)[None])[0]
 
-    @torch.no_grad()
+    @torch.inference_mode()
     def caption(self, regions: Regions) -> Caption:
         c = self.detector.config
         inputs, padding = pad_regions([region_inputs(regions, c.width, c.height, self.captioner.config.class_features)])

@@ -95,15 +95,40 @@ class MeshedDecoderLayer(nn.Module):
         self.dropout = nn.Dropout(c.dropout)
         self.feedforward = FeedForward(c.d_model, c.feedforward, c.dropout)
 
+    def project_memory(self, encoded: list[Tensor]) -> list[tuple[Tensor, Tensor]]:
+        """Each encoder layer's keys and values as this layer's cross-attention projects them, (B, heads, R,
+        d_head): decoding reuses them at every step instead of projecting the regions again."""
+        attention = self.cross_attention
+        _, w_k, w_v = attention.in_proj_weight.chunk(3)
+        _, b_k, b_v = attention.in_proj_bias.chunk(3)
+        heads = attention.num_heads
+
+        def split(x: Tensor) -> Tensor:
+            return x.view(x.shape[0], x.shape[1], heads, -1).transpose(1, 2)
+
+        return [(split(F.linear(x, w_k, b_k)), split(F.linear(x, w_v, b_v))) for x in encoded]
+
+    def _cross_attend(self, s: Tensor, keys: Tensor, values: Tensor, allowed: Tensor) -> Tensor:
+        attention = self.cross_attention
+        w_q, b_q = attention.in_proj_weight.chunk(3)[0], attention.in_proj_bias.chunk(3)[0]
+        q = F.linear(s, w_q, b_q).view(s.shape[0], s.shape[1], attention.num_heads, -1).transpose(1, 2)
+        out = F.scaled_dot_product_attention(q, keys, values, attn_mask=allowed)
+        return attention.out_proj(out.transpose(1, 2).reshape(s.shape))
+
     def forward(self, y: Tensor, causal: Tensor, word_padding: Tensor, encoded: list[Tensor],
-                region_padding: Tensor) -> Tensor:
+                region_padding: Tensor, memory: list[tuple[Tensor, Tensor]] | None = None) -> Tensor:
+        """``memory``: :meth:`project_memory` of ``encoded``, for decoding (evaluation mode only)."""
         attended, _ = self.self_attention(y, y, y, attn_mask=causal, key_padding_mask=word_padding,
                                           need_weights=False)
         s = self.norm_self(y + self.dropout(attended))
         mixed = 0
-        for layer_output, gate in zip(encoded, self.gates):
-            c, _ = self.cross_attention(s, layer_output, layer_output, key_padding_mask=region_padding,
-                                        need_weights=False)
+        allowed = ~region_padding[:, None, None, :] if memory is not None else None
+        for i, (layer_output, gate) in enumerate(zip(encoded, self.gates)):
+            if memory is not None:
+                c = self._cross_attend(s, *memory[i], allowed)
+            else:
+                c, _ = self.cross_attention(s, layer_output, layer_output, key_padding_mask=region_padding,
+                                            need_weights=False)
             mixed = mixed + torch.sigmoid(gate(torch.cat([s, c], -1))) * c
         mixed = mixed / math.sqrt(len(encoded))
         return self.feedforward(self.norm_cross(s + self.dropout(mixed)))
@@ -159,15 +184,21 @@ class Captioner(nn.Module):
                 kept.append(self.config.vocabulary[i])
         return " ".join(kept)
 
-    def logits(self, tokens: Tensor, encoded: list[Tensor], region_padding: Tensor) -> Tensor:
-        """(B, T, vocabulary) next-word logits for (B, T) prefixes starting with the start token."""
+    def logits(self, tokens: Tensor, encoded: list[Tensor], region_padding: Tensor,
+               memory: list[list[tuple[Tensor, Tensor]]] | None = None) -> Tensor:
+        """(B, T, vocabulary) next-word logits for (B, T) prefixes starting with the start token;
+        ``memory``: :meth:`project_memory` of ``encoded``, which decoding computes once."""
         t = tokens.shape[1]
         y = self.embed(tokens) * math.sqrt(self.config.d_model) + self.position[:t]
         causal = torch.ones(t, t, dtype=torch.bool, device=tokens.device).triu(1)
         word_padding = tokens == PAD_ID
-        for layer in self.decoder:
-            y = layer(y, causal, word_padding, encoded, region_padding)
+        for i, layer in enumerate(self.decoder):
+            y = layer(y, causal, word_padding, encoded, region_padding, None if memory is None else memory[i])
         return self.out(y)
+
+    def project_memory(self, encoded: list[Tensor]) -> list[list[tuple[Tensor, Tensor]]]:
+        """Every decoder layer's projection of every encoder layer's output (see the decoder layer's)."""
+        return [layer.project_memory(encoded) for layer in self.decoder]
 
     def sequence_log_probabilities(self, encoded: list[Tensor], region_padding: Tensor,
                                    sequences: list[list[int]], owners: Tensor) -> tuple[Tensor, Tensor]:
@@ -201,10 +232,11 @@ class Captioner(nn.Module):
         b = len(region_padding)
         encoded = [e.repeat_interleave(count, 0) for e in encoded]
         padding = region_padding.repeat_interleave(count, 0)
+        memory = None if self.training else self.project_memory(encoded)  # dropout needs the module's path
         tokens = torch.full((b * count, 1), BOS_ID, dtype=torch.long)
         done = torch.zeros(b * count, dtype=torch.bool)
         for _ in range(self.config.max_words + 1):
-            step = F.softmax(self.logits(tokens, encoded, padding)[:, -1], -1)
+            step = F.softmax(self.logits(tokens, encoded, padding, memory)[:, -1], -1)
             step[:, PAD_ID] = step[:, BOS_ID] = 0.0
             choice = torch.multinomial(step, 1, generator=generator).squeeze(1)
             choice = torch.where(done, torch.full_like(choice, PAD_ID), choice)
@@ -222,12 +254,13 @@ class Captioner(nn.Module):
         b, vocab = len(region_padding), len(self.config.vocabulary)
         encoded = [e.repeat_interleave(k, 0) for e in encoded]
         padding = region_padding.repeat_interleave(k, 0)
+        memory = self.project_memory(encoded)
         tokens = torch.full((b * k, 1), BOS_ID, dtype=torch.long)
         scores = torch.full((b, k), float("-inf"))
         scores[:, 0] = 0.0  # the k beams start identical: keep one
         done = torch.zeros(b * k, dtype=torch.bool)
         for _ in range(self.config.max_words + 1):
-            step = F.log_softmax(self.logits(tokens, encoded, padding)[:, -1], -1)
+            step = F.log_softmax(self.logits(tokens, encoded, padding, memory)[:, -1], -1)
             step[:, PAD_ID] = step[:, BOS_ID] = float("-inf")
             finished = torch.full_like(step, float("-inf"))
             finished[:, PAD_ID] = 0.0  # a finished beam only pads, at no cost
