@@ -36,21 +36,15 @@ def _starting_config(config: CaptionerRunConfig) -> CaptionerRunConfig:
 def training(config: CaptionerRunConfig, data: Path) -> tuple[Any, Any]:
     """The task (validating on val) and the train split's images that have a grasp description, their
     regions detected once by the configured region detector (cached)."""
-    from hitlgrasp.data.records import SceneRecords
     from hitlgrasp.models.captioner.model import caption_vocabulary
     from hitlgrasp.models.captioner.samples import caption_samples
     from hitlgrasp.models.captioner.training import CaptionerTask
-    from hitlgrasp.models.region_detector.cache import load_matching_detector
+    from hitlgrasp.models.region_detector.cache import detector_for_training
     from hitlgrasp.models.region_detector.inputs import input_size
 
     config = _starting_config(config)
     m = config.model
-    for split in ("train", "val"):
-        SceneRecords(data, split).check()
-    try:
-        detector, sha = load_matching_detector(m.detector, m.detector_sha256)
-    except ValueError as err:
-        raise ConfigError(f"model.detector: {err}") from None
+    detector, sha = detector_for_training(data, m.detector, m.detector_sha256)
     train_set = [s for s in caption_samples(data, "train", detector, sha, m.class_features) if s.targets]
     val_set = caption_samples(data, "val", detector, sha, m.class_features, config.train.validation_images)
     vocabulary = m.vocabulary or caption_vocabulary([t for s in train_set for t in s.targets])

@@ -130,3 +130,17 @@ def load_matching_detector(name: str, expected_sha256: str) -> tuple[RegionDetec
     if expected_sha256 and sha != expected_sha256:
         raise ValueError(f"the region detector at {name} is not the one these weights were trained on")
     return detector, sha
+
+
+def detector_for_training(data: Path, name: str, expected_sha256: str) -> tuple[RegionDetector, str]:
+    """For a model trained on the regions: the data root's train and val splits checked (every file read),
+    then :func:`load_matching_detector`, its refusal as a ConfigError naming ``model.detector``."""
+    from hitlgrasp.config import ConfigError
+    from hitlgrasp.data.records import SceneRecords
+
+    for split in ("train", "val"):
+        SceneRecords(data, split).check()
+    try:
+        return load_matching_detector(name, expected_sha256)
+    except ValueError as err:
+        raise ConfigError(f"model.detector: {err}") from None

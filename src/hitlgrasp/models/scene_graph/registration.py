@@ -5,7 +5,6 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from hitlgrasp.config import ConfigError
 from hitlgrasp.models.scene_graph.config import SceneGraphRunConfig
 from hitlgrasp.paths import DEFAULT_SCENE_GRAPH_WEIGHTS
 from hitlgrasp.registry import EvalReport, EvalRequest, TaskSpec, register
@@ -19,19 +18,13 @@ def build_model(config: SceneGraphRunConfig) -> Any:
 
 def training(config: SceneGraphRunConfig, data: Path) -> tuple[Any, Any]:
     """The task (validating on val) and the train split, its regions detected once (cached)."""
-    from hitlgrasp.data.records import SceneRecords
-    from hitlgrasp.models.region_detector.cache import load_matching_detector
+    from hitlgrasp.models.region_detector.cache import detector_for_training
     from hitlgrasp.models.region_detector.inputs import input_size
     from hitlgrasp.models.scene_graph.samples import graph_samples
     from hitlgrasp.models.scene_graph.training import SceneGraphTask
 
     m = config.model
-    for split in ("train", "val"):
-        SceneRecords(data, split).check()
-    try:
-        detector, sha = load_matching_detector(m.detector, m.detector_sha256)
-    except ValueError as err:
-        raise ConfigError(f"model.detector: {err}") from None
+    detector, sha = detector_for_training(data, m.detector, m.detector_sha256)
     model = m.model_copy(update={"detector_sha256": sha,
                                  "input_dim": input_size(detector.config.feature_dim, class_features=True)})
     train_set = graph_samples(data, "train", detector, sha, model)
