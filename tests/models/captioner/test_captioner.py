@@ -41,15 +41,21 @@ def test_padding_regions_change_nothing_and_every_encoder_layer_is_kept():
     assert torch.allclose(a[-1][0], b[-1][0, :3], atol=1e-5)
 
 
-def test_decoding_with_projected_memory_gives_the_same_logits():
+def test_decoding_with_projected_memory_and_step_by_step_gives_the_same_logits():
     model = tiny_captioner().eval()
     regions, padding = pad_regions([torch.randn(4, 12), torch.randn(2, 12)])
     encoded = model.encode(regions, padding)
     tokens = torch.tensor([[2, 5, 6], [2, 7, 0]])
     with torch.no_grad():
         plain = model.logits(tokens, encoded, padding)
-        fast = model.logits(tokens, encoded, padding, model.project_memory(encoded))
+        memory = model.project_memory(encoded)
+        fast = model.logits(tokens, encoded, padding, memory)
+        caches, steps = [None] * len(model.decoder), []
+        for position in range(tokens.shape[1]):
+            logits, caches = model.step_logits(tokens[:, position], position, caches, encoded, padding, memory)
+            steps.append(logits)
     assert torch.allclose(plain, fast, atol=1e-5)
+    assert torch.allclose(plain[0], torch.stack(steps, 1)[0], atol=1e-5)  # row 1 pads its last word
 
 
 def test_learns_one_sentence_and_beam_search_says_it_with_a_high_probability():

@@ -115,12 +115,9 @@ class MeshedDecoderLayer(nn.Module):
         out = F.scaled_dot_product_attention(q, keys, values, attn_mask=allowed)
         return attention.out_proj(out.transpose(1, 2).reshape(s.shape))
 
-    def forward(self, y: Tensor, causal: Tensor, word_padding: Tensor, encoded: list[Tensor],
-                region_padding: Tensor, memory: list[tuple[Tensor, Tensor]] | None = None) -> Tensor:
-        """``memory``: :meth:`project_memory` of ``encoded``, for decoding (evaluation mode only)."""
-        attended, _ = self.self_attention(y, y, y, attn_mask=causal, key_padding_mask=word_padding,
-                                          need_weights=False)
-        s = self.norm_self(y + self.dropout(attended))
+    def _mesh(self, s: Tensor, encoded: list[Tensor], region_padding: Tensor,
+               memory: list[tuple[Tensor, Tensor]] | None) -> Tensor:
+        """Cross-attention to every encoder layer, mixed by the gates, then the feed-forward layer."""
         mixed = 0
         allowed = ~region_padding[:, None, None, :] if memory is not None else None
         for i, (layer_output, gate) in enumerate(zip(encoded, self.gates)):
@@ -132,6 +129,27 @@ class MeshedDecoderLayer(nn.Module):
             mixed = mixed + torch.sigmoid(gate(torch.cat([s, c], -1))) * c
         mixed = mixed / math.sqrt(len(encoded))
         return self.feedforward(self.norm_cross(s + self.dropout(mixed)))
+
+    def forward(self, y: Tensor, causal: Tensor, word_padding: Tensor, encoded: list[Tensor],
+                region_padding: Tensor, memory: list[tuple[Tensor, Tensor]] | None = None) -> Tensor:
+        """``memory``: :meth:`project_memory` of ``encoded``, for decoding (evaluation mode only)."""
+        attended, _ = self.self_attention(y, y, y, attn_mask=causal, key_padding_mask=word_padding,
+                                          need_weights=False)
+        return self._mesh(self.norm_self(y + self.dropout(attended)), encoded, region_padding, memory)
+
+    def step(self, y: Tensor, cache: tuple[Tensor, Tensor] | None, encoded: list[Tensor], region_padding: Tensor,
+             memory: list[tuple[Tensor, Tensor]]) -> tuple[Tensor, tuple[Tensor, Tensor]]:
+        """One new position (B, 1, d_model), attending to itself and the earlier positions whose self-attention
+        keys and values ``cache`` holds; returns its output and the grown cache (evaluation mode only)."""
+        attention = self.self_attention
+        b, heads = y.shape[0], attention.num_heads
+        q, k, v = (x.view(b, 1, heads, -1).transpose(1, 2)
+                   for x in F.linear(y, attention.in_proj_weight, attention.in_proj_bias).chunk(3, -1))
+        if cache is not None:
+            k, v = torch.cat([cache[0], k], 2), torch.cat([cache[1], v], 2)
+        out = F.scaled_dot_product_attention(q, k, v)
+        s = self.norm_self(y + attention.out_proj(out.transpose(1, 2).reshape(y.shape)))
+        return self._mesh(s, encoded, region_padding, memory), (k, v)
 
 
 def positions(length: int, d: int) -> Tensor:
@@ -200,6 +218,18 @@ class Captioner(nn.Module):
         """Every decoder layer's projection of every encoder layer's output (see the decoder layer's)."""
         return [layer.project_memory(encoded) for layer in self.decoder]
 
+    def step_logits(self, words: Tensor, position: int, caches: list[tuple[Tensor, Tensor] | None],
+                    encoded: list[Tensor], region_padding: Tensor, memory: list[list[tuple[Tensor, Tensor]]]
+                    ) -> tuple[Tensor, list[tuple[Tensor, Tensor]]]:
+        """Incremental decoding: (B, vocabulary) next-word logits after the (B,) ``words`` at ``position``,
+        given each decoder layer's self-attention cache of the earlier positions; and the grown caches."""
+        y = self.embed(words[:, None]) * math.sqrt(self.config.d_model) + self.position[position]
+        grown = []
+        for layer, cache, projected in zip(self.decoder, caches, memory):
+            y, cache = layer.step(y, cache, encoded, region_padding, projected)
+            grown.append(cache)
+        return self.out(y)[:, 0], grown
+
     def sequence_log_probabilities(self, encoded: list[Tensor], region_padding: Tensor,
                                    sequences: list[list[int]], owners: Tensor) -> tuple[Tensor, Tensor]:
         """(S, T) log-probability of each token of each output sequence (the words, then the end token when
@@ -255,12 +285,14 @@ class Captioner(nn.Module):
         encoded = [e.repeat_interleave(k, 0) for e in encoded]
         padding = region_padding.repeat_interleave(k, 0)
         memory = self.project_memory(encoded)
+        caches: list = [None] * len(self.decoder)
         tokens = torch.full((b * k, 1), BOS_ID, dtype=torch.long)
         scores = torch.full((b, k), float("-inf"))
         scores[:, 0] = 0.0  # the k beams start identical: keep one
         done = torch.zeros(b * k, dtype=torch.bool)
-        for _ in range(self.config.max_words + 1):
-            step = F.log_softmax(self.logits(tokens, encoded, padding, memory)[:, -1], -1)
+        for position in range(self.config.max_words + 1):
+            logits, caches = self.step_logits(tokens[:, -1], position, caches, encoded, padding, memory)
+            step = F.log_softmax(logits, -1)
             step[:, PAD_ID] = step[:, BOS_ID] = float("-inf")
             finished = torch.full_like(step, float("-inf"))
             finished[:, PAD_ID] = 0.0  # a finished beam only pads, at no cost
@@ -270,6 +302,7 @@ class Captioner(nn.Module):
             beam, word = flat // vocab, flat % vocab
             rows = (torch.arange(b)[:, None] * k + beam).reshape(-1)
             tokens = torch.cat([tokens[rows], word.reshape(-1, 1)], 1)
+            caches = [(key[rows], value[rows]) for key, value in caches]
             done = done[rows] | (word.reshape(-1) == EOS_ID)
             if done.all():
                 break
