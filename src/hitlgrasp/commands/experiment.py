@@ -94,9 +94,10 @@ def table1_command(data_root: Path, split: str, protocol: str, out: Path, seed: 
 
 @experiment.command("intervention-curve")
 @common_options
-@click.option("--k", default=5, show_default=True, type=click.IntRange(1, 10), help="F1 from P@k and R@k.")
+@click.option("--k", default="5", show_default=True, type=click.Choice(["1", "3", "5", "10"]),
+              help="F1 from P@k and R@k (the metric's cut-offs).")
 def curve_command(data_root: Path, split: str, protocol: str, out: Path, seed: int, limit: int | None, force: bool,
-                  quiet: bool, k: int) -> None:
+                  quiet: bool, k: str) -> None:
     """F1 of SceneText-BERT and SceneText-Interv-BERT at intervention rates 0, 25, 50, 75 and 100%:
     OUT/intervention_curve.md, .json and .png."""
     from hitlgrasp.data.vmrd import DatasetError
@@ -104,12 +105,10 @@ def curve_command(data_root: Path, split: str, protocol: str, out: Path, seed: i
     from hitlgrasp.experiments.intervention_curve import curve_markdown, intervention_curve, plot_curve
     from hitlgrasp.pipelines.planner import Planner
 
-    if k not in (1, 3, 5, 10):
-        fail("--k must be 1, 3, 5 or 10 (the metric's cut-offs)")
     md, js, png = prepare_out(out, ("intervention_curve.md", "intervention_curve.json", "intervention_curve.png"),
                               force)
     try:
-        result = intervention_curve(Planner(), data_root, split, k, seed, protocol, limit, not quiet)
+        result = intervention_curve(Planner(), data_root, split, int(k), seed, protocol, limit, not quiet)
     except (DatasetError, CheckpointError) as err:
         fail([str(p) for p in err.problems] if isinstance(err, DatasetError) else str(err))
     except ValueError as err:
