@@ -13,12 +13,13 @@ from pathlib import Path
 import click
 from PIL import ImageDraw
 
-from hitlgrasp.commands.experiment import default_ask_threshold
+from hitlgrasp.commands.experiment import default_ask_policy
 from hitlgrasp.data.draw import draw_grasp
 from hitlgrasp.data.records import SceneRecord, SceneRecords
 from hitlgrasp.data.validate import validate_root
 from hitlgrasp.evaluation.caption_eval import judge
 from hitlgrasp.paths import SAMPLES
+from hitlgrasp.pipelines.ask import AskPolicy
 from hitlgrasp.pipelines.planner import Plan, Planner
 from hitlgrasp.pipelines.simulated_human import SimulatedHuman
 from hitlgrasp.structures.grasp import matches_any
@@ -39,7 +40,7 @@ def outcome(plan: Plan, record: SceneRecord, planner: Planner) -> str:
     return "a correct collision-free grasp" if right else "not a labelled free grasp"
 
 
-def run_scene(planner: Planner, record: SceneRecord, threshold: float, out: Path) -> None:
+def run_scene(planner: Planner, record: SceneRecord, policy: AskPolicy, out: Path) -> None:
     image = record.load_image()
     scene = planner.features(image)
     click.echo(f"scene {record.root.name}/{record.image_id}")
@@ -48,12 +49,13 @@ def run_scene(planner: Planner, record: SceneRecord, threshold: float, out: Path
     right = judge(own.explanation or "", record)[0]
     click.echo(f"  robot says: '{own.explanation}' (sentence probability {own.explanation_score:.2f}, plan "
                f"confidence {own.confidence:.3f}; the labels say it is {'right' if right else 'wrong'})")
-    plan = planner.ask(scene, person, threshold)
+    plan = planner.ask(scene, person, policy)
     if plan.asked:
-        click.echo(f"  the robot is unsure (confidence below {threshold:.3f}) and asks")
+        click.echo(f"  the robot is unsure ({policy.signal} confidence {plan.confidence:.3f} below "
+                   f"{policy.threshold:.3f}) and asks")
         click.echo(f"  the person types: '{plan.sentence}'" if plan.corrected else "  the person agrees")
     else:
-        click.echo("  the robot is sure enough and goes on")
+        click.echo(f"  the robot is sure enough ({policy.signal} confidence {plan.confidence:.3f}) and goes on")
     if plan.box is None:
         click.echo(f"  grounding (bert): '{plan.sentence}' not found (score {plan.grounding_score:.2f}); no k")
     else:
@@ -83,7 +85,7 @@ def run_demo(out: Path) -> None:
         report = validate_root(SAMPLES / domain)
         status = "valid" if report.ok else f"INVALID ({len(report.problems)} problems)"
         click.echo(f"sample {domain}: {report.summary()} - {status}")
-    planner, threshold = Planner(), default_ask_threshold()
+    planner, policy = Planner(), default_ask_policy()
     for record in SceneRecords(SAMPLES / "sim", "test")[:2] + SceneRecords(SAMPLES / "sim", "val")[:1]:
-        run_scene(planner, record, threshold, out)
+        run_scene(planner, record, policy, out)
     click.echo(f"the grounded box in blue, K-GPN's best grasp in magenta. Pictures in {out}/")

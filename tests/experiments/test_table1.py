@@ -8,6 +8,7 @@ from click.testing import CliRunner
 from hitlgrasp.cli import main
 from hitlgrasp.experiments.table1 import ROWS, SceneOutcome, ask_curve, operating_point
 from hitlgrasp.models.grasp_detector.model import GraspPrediction
+from hitlgrasp.pipelines.ask import SIGNALS
 from hitlgrasp.pipelines.planner import Plan
 from hitlgrasp.structures.grasp import Grasp
 from tiny import SAMPLE_SIM
@@ -24,7 +25,8 @@ def test_table1_writes_every_row_and_refuses_to_overwrite(tmp_path: Path, monkey
     assert {"R@1", "P@10", "chosen_free_percent", "R@1_stacks"} <= set(table["rows"]["End2End"])
     assert "asked_percent" in table["rows"]["SceneText-Ask-BERT"]
     assert (out / "table1.md").read_text().count("| SceneText") == 8
-    assert "threshold" in json.loads((out / "ask.json").read_text())
+    ask = json.loads((out / "ask.json").read_text())
+    assert {"signal", "threshold"} <= set(ask) and set(table["ask_operating_points"]) == set(SIGNALS)
     again = CliRunner().invoke(main, args)
     assert again.exit_code == 1 and "--force" in again.output
 
@@ -45,8 +47,9 @@ def outcome(confidence: float, own_right: bool, fixed_right: bool) -> SceneOutco
     truth = Grasp(50, 50, 0, 20, 10)
     miss = Grasp(200, 150, 90, 20, 10)
 
-    def plan(name: str, right: bool, conf: float | None = None) -> Plan:
-        return Plan(name, [GraspPrediction(truth if right else miss, 0.9, 0.9, 0.9)], confidence=conf)
+    def plan(name: str, right: bool, conf: float = 1.0) -> Plan:
+        return Plan(name, [GraspPrediction(truth if right else miss, conf, conf, conf)], explanation_score=1.0,
+                    grounding_score=1.0)
 
     return SceneOutcome("x", {"SceneText-BERT": plan("SceneText-BERT", own_right, confidence),
                               "SceneText-Interv-BERT": plan("SceneText-Interv-BERT", fixed_right)},
@@ -56,7 +59,8 @@ def outcome(confidence: float, own_right: bool, fixed_right: bool) -> SceneOutco
 def test_the_asking_robot_asks_the_least_confident_first_and_stops_when_close_enough():
     scenes = [outcome(0.1, False, True), outcome(0.9, True, True), outcome(0.2, False, False),
               outcome(0.8, True, True)]
-    curve = ask_curve(scenes, steps=4)
+    curve = ask_curve(scenes, "grasp", steps=4)
+    assert ask_curve(scenes, "product", steps=4) == curve  # the other factors are 1 here
     assert [p["R@1"] for p in curve] == [50.0, 75.0, 75.0, 75.0, 75.0]
     assert curve[1]["asked_percent"] == 25.0 and 0.1 <= curve[1]["threshold"] < 0.2
     point = operating_point(curve, full=75.0)

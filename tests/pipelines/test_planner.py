@@ -3,6 +3,7 @@
 import pytest
 
 from hitlgrasp.data.records import SceneRecords
+from hitlgrasp.pipelines.ask import AskPolicy
 from hitlgrasp.pipelines.planner import Correction, Planner
 from hitlgrasp.pipelines.simulated_human import SimulatedHuman, target_object
 from tiny import SAMPLE_SIM
@@ -34,8 +35,13 @@ def test_every_pipeline_plans_and_a_correction_reuses_the_image_features(planner
     oracle_box = list(record.scene.objects[0].box)
     oracle = planner.intervened(scene, "bert", lambda explanation: Correction(None, oracle_box), oracle=True)
     assert oracle.box == oracle_box and oracle.pipeline == "SceneText-Interv-Oracle"
-    assert planner.ask(scene, lambda e: None, threshold=0.0).asked is False
-    assert planner.ask(scene, lambda e: None, threshold=1.1).asked is True
+    assert planner.ask(scene, lambda e: None, AskPolicy("product", 0.0)).asked is False
+    assert planner.ask(scene, lambda e: None, AskPolicy("product", 1.1)).asked is True
+    grasp_policy = AskPolicy("grasp", own.top_grasp_score + 0.01)
+    asked = planner.ask(scene, lambda e: None, grasp_policy)
+    assert asked.asked and asked.confidence == own.top_grasp_score
+    with pytest.raises(ValueError):
+        AskPolicy("mood", 0.5)
 
 
 def test_the_simulated_person_corrects_only_wrong_explanations_at_its_rate():

@@ -9,16 +9,18 @@ import click
 
 from hitlgrasp.commands.common import fail
 from hitlgrasp.paths import CONFIGS
+from hitlgrasp.pipelines.ask import SIGNALS, AskPolicy
 
 ASK_CONFIG = CONFIGS / "ask.json"
 
 
-def default_ask_threshold() -> float:
-    """The asking robot's operating point, chosen on val (``configs/ask.json``)."""
+def default_ask_policy() -> AskPolicy:
+    """The asking robot's operating point, chosen on val (``configs/ask.json``); never asking without it."""
     try:
-        return float(json.loads(ASK_CONFIG.read_text())["threshold"])
+        setting = json.loads(ASK_CONFIG.read_text())
+        return AskPolicy(str(setting["signal"]), float(setting["threshold"]))
     except (OSError, ValueError, KeyError, TypeError):
-        return 0.0
+        return AskPolicy()
 
 
 def prepare_out(out: Path, names: tuple[str, ...], force: bool) -> list[Path]:
@@ -60,10 +62,13 @@ def experiment() -> None:
 @common_options
 @click.option("--intervention-rate", default=1.0, show_default=True, type=click.FloatRange(0, 1),
               help="Share of wrong explanations the simulated person corrects.")
+@click.option("--ask-signal", type=click.Choice(SIGNALS),
+              help="What SceneText-Ask-BERT reads as its confidence (default: configs/ask.json, chosen on val).")
 @click.option("--ask-threshold", type=click.FloatRange(0, 1),
               help="SceneText-Ask-BERT asks below this confidence (default: configs/ask.json, chosen on val).")
 def table1_command(data_root: Path, split: str, protocol: str, out: Path, seed: int, limit: int | None,
-                   force: bool, quiet: bool, intervention_rate: float, ask_threshold: float | None) -> None:
+                   force: bool, quiet: bool, intervention_rate: float, ask_signal: str | None,
+                   ask_threshold: float | None) -> None:
     """Every pipeline of the paper's Table 1 (and the asking robot) on one split: OUT/table1.md and .json;
     on val also OUT/ask.json, the asking robot's operating point."""
     from hitlgrasp.data.vmrd import DatasetError
@@ -73,11 +78,12 @@ def table1_command(data_root: Path, split: str, protocol: str, out: Path, seed: 
 
     names = ("table1.md", "table1.json") + (("ask.json",) if split == "val" else ())
     targets = prepare_out(out, names, force)
-    threshold = default_ask_threshold() if ask_threshold is None else ask_threshold
+    default = default_ask_policy()
+    policy = AskPolicy(ask_signal or default.signal, default.threshold if ask_threshold is None else ask_threshold)
     try:
-        found = list(outcomes(Planner(), data_root, split, protocol, intervention_rate, seed, threshold, limit,
+        found = list(outcomes(Planner(), data_root, split, protocol, intervention_rate, seed, policy, limit,
                               not quiet))
-        result = table(found, protocol, intervention_rate, threshold)
+        result = table(found, protocol, intervention_rate, policy)
     except (DatasetError, CheckpointError) as err:
         fail([str(p) for p in err.problems] if isinstance(err, DatasetError) else str(err))
     except ValueError as err:
@@ -86,9 +92,12 @@ def table1_command(data_root: Path, split: str, protocol: str, out: Path, seed: 
     targets[0].write_text(markdown(result))
     targets[1].write_text(json.dumps(result, indent=1))
     if split == "val":
-        point = result["ask_operating_point"]
-        targets[2].write_text(json.dumps({"threshold": point["threshold"], "chosen_on": f"{data_root} val",
-                                          "asked_percent": point["asked_percent"], "R@1": point["R@1"]}, indent=1))
+        best = result["ask_best_policy"]
+        point = result["ask_operating_points"][best["signal"]]
+        targets[2].write_text(json.dumps({"signal": best["signal"], "threshold": best["threshold"],
+                                          "chosen_on": f"{data_root} val", "asked_percent": point["asked_percent"],
+                                          "R@1": point["R@1"], "full_intervention_R@1":
+                                          result["rows"]["SceneText-Interv-BERT"]["R@1"]}, indent=1))
     click.echo(markdown(result))
 
 

@@ -19,6 +19,7 @@ from hitlgrasp.data.grasp_dataset import GraspDataset
 from hitlgrasp.data.records import SceneRecord
 from hitlgrasp.evaluation.grasp_eval import make_query
 from hitlgrasp.evaluation.metrics import recall_precision
+from hitlgrasp.pipelines.ask import SIGNALS, AskPolicy
 from hitlgrasp.pipelines.planner import Plan, Planner
 from hitlgrasp.pipelines.simulated_human import SimulatedHuman
 from hitlgrasp.structures.grasp import Grasp
@@ -67,7 +68,7 @@ def chosen_object_free(plan: Plan, outcome: SceneOutcome) -> bool:
     return smallest in outcome.free_boxes
 
 
-def scene_plans(planner: Planner, record: SceneRecord, rate: float, seed: int, ask_threshold: float
+def scene_plans(planner: Planner, record: SceneRecord, rate: float, seed: int, policy: AskPolicy
                 ) -> dict[str, Plan]:
     scene = planner.features(record.load_image())
     human = SimulatedHuman(record, rate, seed, "human")
@@ -80,14 +81,14 @@ def scene_plans(planner: Planner, record: SceneRecord, rate: float, seed: int, a
              "SceneText-Interv-BERT": planner.intervened(scene, "bert", human),
              "SceneText-Interv-Transformer (held-out)": planner.intervened(scene, "transformer", heldout),
              "SceneText-Interv-BERT (held-out)": planner.intervened(scene, "bert", heldout),
-             "SceneText-Ask-BERT": planner.ask(scene, SimulatedHuman(record, 1.0, seed, "human"), ask_threshold)}
+             "SceneText-Ask-BERT": planner.ask(scene, SimulatedHuman(record, 1.0, seed, "human"), policy)}
     own = plans["SceneText-BERT"]
     own.extra["right"] = human.is_wrong(own.explanation or "") is False
     return plans
 
 
 def outcomes(planner: Planner, data: Path, split: str, protocol: str, rate: float, seed: int,
-             ask_threshold: float, limit: int | None = None, progress: bool = True) -> Iterator[SceneOutcome]:
+             policy: AskPolicy, limit: int | None = None, progress: bool = True) -> Iterator[SceneOutcome]:
     """Each scene of the split that has a target, with every pipeline's plan."""
     from tqdm import tqdm
 
@@ -103,7 +104,7 @@ def outcomes(planner: Planner, data: Path, split: str, protocol: str, rate: floa
         if query is None:
             continue
         free = set(record.lvmrd.collision_free)
-        yield SceneOutcome(record.image_id, scene_plans(planner, record, rate, seed, ask_threshold), query.truths,
+        yield SceneOutcome(record.image_id, scene_plans(planner, record, rate, seed, policy), query.truths,
                            [list(o.box) for o in record.scene.objects if o.index in free],
                            [list(o.box) for o in record.scene.objects], bool(record.lvmrd.graph.on))
 
@@ -114,11 +115,11 @@ def hits_at_1(outcomes_: list[SceneOutcome], row: str) -> list[bool]:
     return [bool(o.plans[row].grasps) and matches_any(o.plans[row].grasps[0].grasp, o.truths) for o in outcomes_]
 
 
-def ask_curve(outcomes_: list[SceneOutcome], steps: int = 20) -> list[dict[str, float]]:
-    """R@1 when the robot asks on the least confident share q of scenes (q = 0, 1/steps, ..., 1), with the
-    confidence threshold that asks exactly those scenes."""
+def ask_curve(outcomes_: list[SceneOutcome], signal: str = "product", steps: int = 20) -> list[dict[str, float]]:
+    """R@1 when the robot asks on the share q of scenes least confident by ``signal`` (q = 0, 1/steps, ...,
+    1), with the threshold that asks exactly those scenes."""
     own, fixed = hits_at_1(outcomes_, "SceneText-BERT"), hits_at_1(outcomes_, "SceneText-Interv-BERT")
-    confidence = [o.plans["SceneText-BERT"].confidence or 0.0 for o in outcomes_]
+    confidence = [o.plans["SceneText-BERT"].signal(signal) for o in outcomes_]
     order = sorted(range(len(outcomes_)), key=lambda i: confidence[i])
     curve = []
     for step in range(steps + 1):
@@ -136,7 +137,13 @@ def operating_point(curve: list[dict[str, float]], full: float, tolerance: float
     return min(good, key=lambda p: p["asked_percent"]) if good else curve[-1]
 
 
-def table(outcomes_: list[SceneOutcome], protocol: str, rate: float, ask_threshold: float) -> dict:
+def best_policy(points: dict[str, dict[str, float]]) -> AskPolicy:
+    """The signal whose operating point asks least (then the higher R@1), with that point's threshold."""
+    signal = min(points, key=lambda k: (points[k]["asked_percent"], -points[k]["R@1"]))
+    return AskPolicy(signal, points[signal]["threshold"])
+
+
+def table(outcomes_: list[SceneOutcome], protocol: str, rate: float, policy: AskPolicy) -> dict:
     if not outcomes_:
         raise ValueError("no scene of this split has a collision-free object with grasps")
     rows = {}
@@ -152,14 +159,24 @@ def table(outcomes_: list[SceneOutcome], protocol: str, rate: float, ask_thresho
         if row.startswith("SceneText-Ask"):
             metrics["asked_percent"] = 100.0 * sum(p.asked for p in plans) / len(plans)
         rows[row] = {k: round(v, 2) for k, v in metrics.items()}
-    curve = ask_curve(outcomes_)
+    full = rows["SceneText-Interv-BERT"]["R@1"]
+    curves = {signal: ask_curve(outcomes_, signal) for signal in SIGNALS}
+    points = {signal: operating_point(curve, full) for signal, curve in curves.items()}
+    chosen = best_policy(points)
+    own_hits, fixed_hits = hits_at_1(outcomes_, "SceneText-BERT"), hits_at_1(outcomes_, "SceneText-Interv-BERT")
+    per_scene = [{"image_id": o.image_id, "caption_score": o.plans["SceneText-BERT"].explanation_score,
+                  "grounding_score": o.plans["SceneText-BERT"].grounding_score,
+                  "grasp_score": o.plans["SceneText-BERT"].top_grasp_score,
+                  "explanation_right": o.plans["SceneText-BERT"].extra.get("right", False),
+                  "R@1_own": own, "R@1_corrected": fixed} for o, own, fixed in zip(outcomes_, own_hits, fixed_hits)]
     wrong = sum(not o.plans["SceneText-BERT"].extra.get("right", False) for o in outcomes_)
     return {"protocol": protocol, "intervention_rate": rate, "scenes": len(outcomes_),
             "stacked_scenes": sum(o.has_stack for o in outcomes_),
             "intervened_percent": rows["SceneText-Interv-BERT"]["corrected_percent"],
             "explanations_wrong_percent": round(100.0 * wrong / len(outcomes_), 2),
-            "ask_threshold": ask_threshold, "rows": rows, "ask_curve": curve,
-            "ask_operating_point": operating_point(curve, rows["SceneText-Interv-BERT"]["R@1"])}
+            "ask_policy": {"signal": policy.signal, "threshold": policy.threshold}, "rows": rows,
+            "ask_curves": curves, "ask_operating_points": points,
+            "ask_best_policy": {"signal": chosen.signal, "threshold": chosen.threshold}, "scenes_detail": per_scene}
 
 
 def markdown(result: dict) -> str:
@@ -175,11 +192,14 @@ def markdown(result: dict) -> str:
         lines.append(f"| {row}{extra} | " + " | ".join(f"{m[k]:.1f}" for k in keys)
                      + f" | {m['chosen_free_percent']:.1f} | {m['R@1_stacks']:.1f} | "
                      + (f"{paper[0]:.1f} | {paper[1]:.1f}" if paper is not None else "- | -") + " |")
-    point = result["ask_operating_point"]
+    policy, best = result["ask_policy"], result["ask_best_policy"]
+    point = result["ask_operating_points"][best["signal"]]
     lines += ["", f"The robot's explanation was wrong in {result['explanations_wrong_percent']:.1f}% of scenes; the "
               f"person corrected {result['intervened_percent']:.1f}% (SceneText-Interv-BERT; the paper: "
               f"{PAPER_INTERVENED_PERCENT}%). "
-              f"SceneText-Ask-BERT asks below confidence {result['ask_threshold']:.4g}; on this split the point "
-              f"within 1 R@1 of full intervention asks {point['asked_percent']:.1f}% "
-              f"(R@1 {point['R@1']:.1f}, threshold {point['threshold']:.4g})."]
+              f"SceneText-Ask-BERT asks when its {policy['signal']} confidence is below {policy['threshold']:.4g}. "
+              f"On this split the point within 1 R@1 of full intervention that asks least reads the "
+              f"{best['signal']} confidence and asks {point['asked_percent']:.1f}% (R@1 {point['R@1']:.1f}, "
+              f"threshold {point['threshold']:.4g}); by signal: "
+              + ", ".join(f"{k} {v['asked_percent']:.0f}%" for k, v in result["ask_operating_points"].items()) + "."]
     return "\n".join(lines) + "\n"

@@ -7,8 +7,8 @@ and returns ranked grasps.
 - ``SceneText-Interv-Oracle``: as SceneText-BERT; where the person intervenes, the true box of a
   collision-free object is k.
 - ``SceneText-Interv-Transformer`` / ``-BERT``: where the person intervenes, their sentence, grounded, is k.
-- ``SceneText-Ask-BERT``: the robot asks the person only when its confidence (caption probability x
-  grounding score x best grasp score) is below a threshold.
+- ``SceneText-Ask-BERT``: the robot asks the person only when its confidence in its plan (one of
+  :data:`SIGNALS`, chosen on val) is below a threshold.
 
 Boxes are in the image's pixels; grasps in the grasp detector's input pixels (the generated images' own).
 """
@@ -22,12 +22,11 @@ import torch
 
 from hitlgrasp.models.grasp_detector.model import GraspPrediction
 from hitlgrasp.models.scene_graph.inference import most_graspable
+from hitlgrasp.pipelines.ask import AskPolicy
 from hitlgrasp.pipelines.features import SceneFeatures
 from hitlgrasp.pipelines.parts import Parts
 
 Box = list[float]
-
-
 @dataclass(frozen=True)
 class Correction:
     """What a person gives back: a sentence to ground, or (the oracle) an object's box in image pixels."""
@@ -58,6 +57,12 @@ class Plan:
     @property
     def top_grasp_score(self) -> float:
         return self.grasps[0].score if self.grasps else 0.0
+
+    def signal(self, name: str) -> float:
+        """The plan's confidence as one of :data:`SIGNALS` says it."""
+        caption, grounding = self.explanation_score or 0.0, self.grounding_score or 0.0
+        return {"product": caption * grounding * self.top_grasp_score, "caption": caption, "grounding": grounding,
+                "grasp": self.top_grasp_score}[name]
 
 
 class Planner:
@@ -119,7 +124,7 @@ class Planner:
         caption = scene.caption()
         plan = self.replan(scene, caption.text, encoder, f"SceneText-{encoder_name(encoder)}")
         plan.explanation, plan.explanation_score = caption.text, caption.score
-        plan.confidence = caption.score * (plan.grounding_score or 0.0) * plan.top_grasp_score
+        plan.confidence = plan.signal("product")
         return plan
 
     def intervened(self, scene: SceneFeatures, encoder: str, person: Person, oracle: bool = False) -> Plan:
@@ -138,14 +143,16 @@ class Planner:
         fixed.explanation, fixed.explanation_score, fixed.corrected = own.explanation, own.explanation_score, True
         return fixed
 
-    def ask(self, scene: SceneFeatures, person: Person, threshold: float, encoder: str = "bert") -> Plan:
-        """SceneText-Ask: asks the person (who may correct it) only when its confidence is below ``threshold``."""
+    def ask(self, scene: SceneFeatures, person: Person, policy: AskPolicy, encoder: str = "bert") -> Plan:
+        """SceneText-Ask: asks the person (who may correct it) only when the policy's signal is below its
+        threshold; the plan's ``confidence`` is that signal."""
         own = self.scene_text(scene, encoder)
         name = f"SceneText-Ask-{encoder_name(encoder)}"
-        if (own.confidence or 0.0) >= threshold:
-            return replace(own, pipeline=name)
+        confidence = own.signal(policy.signal)
+        if confidence >= policy.threshold:
+            return replace(own, pipeline=name, confidence=confidence)
         plan = self.intervened(scene, encoder, person)
-        return replace(plan, pipeline=name, asked=True, confidence=own.confidence)
+        return replace(plan, pipeline=name, asked=True, confidence=confidence)
 
 
 def encoder_name(encoder: str) -> str:
