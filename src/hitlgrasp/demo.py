@@ -47,8 +47,8 @@ def run_scene(planner: Planner, record: SceneRecord, policy: AskPolicy, out: Pat
     person = SimulatedHuman(record, rate=1.0)
     own = planner.scene_text(scene, "bert")
     right = judge(own.explanation or "", record)[0]
-    click.echo(f"  robot says: '{own.explanation}' (sentence probability {own.explanation_score:.2f}, plan "
-               f"confidence {own.confidence:.3f}; the labels say it is {'right' if right else 'wrong'})")
+    click.echo(f"  robot says: '{own.explanation}' (sentence probability {own.explanation_score:.2f}; the labels "
+               f"say it is {'right' if right else 'wrong'})")
     plan = planner.ask(scene, person, policy)
     if plan.asked:
         click.echo(f"  the robot is unsure ({policy.signal} confidence {plan.confidence:.3f} below "
