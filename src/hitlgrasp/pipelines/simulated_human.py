@@ -42,7 +42,6 @@ class SimulatedHuman:
         if not 0.0 <= self.rate <= 1.0:
             raise ValueError("the intervention rate is a share, 0 to 1")
         self.draw = random.Random(f"intervene-{self.seed}-{self.record.image_id}").random()
-        self.interventions = 0
 
     def is_wrong(self, explanation: str) -> bool:
         return not judge(explanation, self.record)[0]
@@ -67,7 +66,4 @@ class SimulatedHuman:
     def __call__(self, explanation: str) -> Correction | None:
         if self.draw >= self.rate or not self.is_wrong(explanation):
             return None
-        correction = self.correction()
-        if correction is not None:
-            self.interventions += 1
-        return correction
+        return self.correction()
