@@ -42,6 +42,7 @@ class GroundingSample:
     names: dict[int, str]  # VMRD index -> class name
     # training only, from a generated root's Segmentation/: (H, W) class id + 1 per pixel, 0 the table
     class_map: torch.Tensor | None = None
+    mirrored: bool = False
 
     @property
     def classes(self) -> set[str]:
@@ -68,7 +69,7 @@ def grounding_sample(record: SceneRecord, width: int, height: int, flip: bool = 
     queries = [Query(swap_left_right(d.text) if flip else d.text, d.subject, d.style)
                for d in record.lvmrd.descriptions if d.style in styles]
     return GroundingSample(record.image_id, view.image, boxes, queries, {o.index: o.name for o in record.scene.objects},
-                           class_map(record, width, height, flip) if with_class_map else None)
+                           class_map(record, width, height, flip) if with_class_map else None, flip)
 
 
 class GroundingDataset(Dataset):

@@ -19,7 +19,7 @@ from torch import Tensor, nn
 
 from hitlgrasp.language.text_encoders import BertSentenceEncoder, TransformerSentenceEncoder
 from hitlgrasp.language.words import Vocabulary
-from hitlgrasp.models.darknet import build_visual, conv_bn
+from hitlgrasp.models.darknet import Residual, build_visual, conv_bn
 from hitlgrasp.models.dense_classes import dense_class_heads, dense_class_loss
 from hitlgrasp.models.grounding.config import GroundingConfig
 from hitlgrasp.structures.scene import CLASSES
@@ -79,6 +79,9 @@ class GroundingModel(nn.Module):
         self.text_encoder = build_text_encoder(config)
         self.text_proj = nn.Sequential(nn.Linear(self.text_encoder.out_dim, e), nn.ReLU(inplace=True), nn.Linear(e, e))
         keys = [str(s) for s in self.strides]
+        self.adapter = nn.ModuleDict({k: nn.Sequential(*[Residual(self.visual.out_channels[int(k)])
+                                                         for _ in range(config.visual_adapter_blocks)])
+                                      for k in keys})
         self.visual_proj = nn.ModuleDict({k: nn.Conv2d(self.visual.out_channels[int(k)], e, 1) for k in keys})
         # the first fusion layer, a 1x1 conv over [visual | text | coordinates], split into its image part
         # (once per image) and its text part (once per sentence)
@@ -102,6 +105,8 @@ class GroundingModel(nn.Module):
         self.register_buffer("mean", torch.tensor(IMAGE_MEAN).view(1, 3, 1, 1), persistent=False)
         self.register_buffer("std", torch.tensor(IMAGE_STD).view(1, 3, 1, 1), persistent=False)
         self._freeze_text_encoder(config)
+        if config.freeze_visual:
+            self.visual.requires_grad_(False)
         self._text_cache: OrderedDict[str, Tensor] = OrderedDict()
         self._grids: dict[tuple, Tensor] = {}
 
@@ -126,6 +131,8 @@ class GroundingModel(nn.Module):
         super().train(mode)
         if self.config.encoder == "bert" and self.text_frozen:
             self.text_encoder.eval()  # a frozen encoder keeps its dropout off, so its vectors can be cached
+        if self.config.freeze_visual:
+            self.visual.eval()  # and a frozen visual encoder keeps its batch-norm statistics
         return self
 
     def encoder_parameters(self) -> list[nn.Parameter]:
@@ -167,14 +174,18 @@ class GroundingModel(nn.Module):
         return F.normalize(self.text_proj(self._sentence_vectors(texts)), dim=1)
 
     # --- image ----------------------------------------------------------------------------------------
+    def visual_features(self, images: Tensor) -> dict[int, Tensor]:
+        """The visual encoder's output per stride, for (B, 3, H, W) images in [0, 1]."""
+        return self.visual((images - self.mean) / self.std)
+
     def image_features(self, images: Tensor) -> dict[int, Tensor]:
         """Per stride, the image's share of the first fusion layer: (B, fusion_dim, H, W)."""
-        return self._fusion_inputs(self.visual((images - self.mean) / self.std))
+        return self._fusion_inputs(self.visual_features(images))
 
     def _fusion_inputs(self, feats: dict[int, Tensor]) -> dict[int, Tensor]:
         out = {}
         for s in self.strides:
-            v = F.normalize(self.visual_proj[str(s)](feats[s]), dim=1)
+            v = F.normalize(self.visual_proj[str(s)](self.adapter[str(s)](feats[s])), dim=1)
             coord = coordinate_map(v.shape[2], v.shape[3], v.device).expand(len(v), -1, -1, -1)
             out[s] = self.fuse_image[str(s)](torch.cat([v, coord], dim=1))
         return out
@@ -262,11 +273,12 @@ class GroundingModel(nn.Module):
     def forward(self, images: Tensor, image_index: Tensor, texts: list[str], boxes: list[Tensor | None],
                 box_weight: float = 5.0, objects: list[tuple[int, Tensor, int]] | None = None,
                 auxiliary_weight: float = 0.0, class_maps: Tensor | None = None,
-                class_map_weight: float = 0.0) -> dict[str, Tensor]:
+                class_map_weight: float = 0.0, visual_features: dict[int, Tensor] | None = None) -> dict[str, Tensor]:
         """Training losses: cross entropy over every anchor and "not in the scene", and box terms (MSE,
         weighted) at the positive anchor; with ``objects`` and a weight, the auxiliary losses too; with
-        ``class_maps`` and the dense class head, the dense class loss."""
-        feats = self.visual((images - self.mean) / self.std)
+        ``class_maps`` and the dense class head, the dense class loss. ``visual_features``: the visual
+        encoder's output for ``images`` already computed (a frozen encoder's, kept by the training task)."""
+        feats = self.visual_features(images) if visual_features is None else visual_features
         features = self._fusion_inputs(feats)
         logits, deltas = self.score(features, image_index, self.encode_texts(texts))
         grid = self._anchor_grid(features)

@@ -29,6 +29,27 @@ def validation_queries(sample: GroundingSample) -> list[Query]:
     return chosen
 
 
+def start_visual_from_detector(model: GroundingModel, name: str) -> None:
+    """Copy a region detector's Darknet and feature pyramid into the visual encoder (a resumed run then
+    loads its own weights over them). A ConfigError when the two encoders are not built alike."""
+    from hitlgrasp.config import ConfigError
+    from hitlgrasp.engine.checkpoint_info import CheckpointError
+    from hitlgrasp.models.region_detector.cache import load_detector
+
+    try:
+        detector, _ = load_detector(name)
+    except (OSError, ValueError, CheckpointError) as err:
+        raise ConfigError(f"train.visual_init: {err}") from None
+    body = detector.detector.backbone.body
+    try:
+        model.visual.load_state_dict(body.state_dict())
+    except RuntimeError:
+        c = detector.config
+        raise ConfigError(f"train.visual_init: the region detector's encoder (channels {list(c.channels)}, blocks "
+                          f"{list(c.blocks)}, pyramid {c.pyramid}) is not built like model.channels, model.blocks "
+                          "and model.pyramid") from None
+
+
 class GroundingTask(TrainingTask):
     """Every description of every training image (robot and human phrasings, mirrored images with
     "left" and "right" swapped), plus sentences about absent objects that must come out "not found".
@@ -41,9 +62,13 @@ class GroundingTask(TrainingTask):
     def __init__(self, config: GroundingRunConfig, val_set: GroundingDataset | None):
         super().__init__(config)
         self.val_set = val_set
+        self._visual_cache: dict[tuple[str, bool], dict[int, Tensor]] = {}
 
     def build_model(self) -> nn.Module:
-        return GroundingModel(self.config.model)
+        model = GroundingModel(self.config.model)
+        if self.config.train.visual_init:
+            start_visual_from_detector(model, self.config.train.visual_init)
+        return model
 
     def parameter_groups(self, model: nn.Module) -> list[ParameterGroup]:
         encoder = {id(p) for p in model.encoder_parameters()}
@@ -69,12 +94,31 @@ class GroundingTask(TrainingTask):
                 texts.append(query.text)
                 boxes.append(None if query.subject is None else sample.boxes[query.subject])
         images = torch.stack([sample.image for sample in batch])
+        visual = self._frozen_visual_features(model, batch, images)
         objects = [(n, box, CLASSES.index(sample.names[i])) for n, sample in enumerate(batch)
                    for i, box in sample.boxes.items()]
         maps = [sample.class_map for sample in batch]
         class_maps = torch.stack(maps) if maps and all(m is not None for m in maps) else None
         return model(images, torch.tensor(index), texts, boxes, s.box_loss_weight, objects, s.auxiliary_weight,
-                     class_maps, s.class_map_weight)
+                     class_maps, s.class_map_weight, visual)
+
+    def _frozen_visual_features(self, model: nn.Module, batch: list[GroundingSample],
+                                images: Tensor) -> dict[int, Tensor] | None:
+        """A frozen visual encoder's output, computed once per training image (and mirror) and kept in half
+        precision (about 50 kB an image at 320x240), so that later epochs train the rest at a fraction of
+        the cost; None when the encoder trains."""
+        if not self.config.model.freeze_visual:
+            return None
+        keys = [(sample.image_id, sample.mirrored) for sample in batch]
+        missing = [n for n, key in enumerate(keys) if key not in self._visual_cache]
+        if missing:
+            inner = getattr(model, "module", model)  # under DistributedDataParallel
+            with torch.no_grad():
+                feats = inner.visual_features(images[missing])
+            for row, n in enumerate(missing):
+                self._visual_cache[keys[n]] = {s: feats[s][row].half() for s in inner.strides}
+        return {s: torch.stack([self._visual_cache[key][s] for key in keys]).float()
+                for s in self._visual_cache[keys[0]]}
 
     def _validation_items(self) -> Iterator[tuple[Tensor, dict[int, Tensor], list[Query]]]:
         limit = self.config.train.validation_images
