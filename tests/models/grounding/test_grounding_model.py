@@ -92,3 +92,11 @@ def test_class_maps_follow_the_segmentation_and_the_mirror():
 
     present = {CLASSES[c - 1] for c in plain.class_map.unique().tolist() if c}
     assert present and present <= set(plain.names.values())
+
+
+def test_text_dropout_acts_in_training_only():
+    model = tiny_model(text_dropout=0.5)
+    model.train()
+    assert not torch.equal(model.encode_texts(["cup on box"]), model.encode_texts(["cup on box"]))
+    model.eval()
+    assert torch.equal(model.encode_texts(["cup on box"]), model.encode_texts(["cup on box"]))

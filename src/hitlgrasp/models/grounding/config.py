@@ -41,6 +41,9 @@ class GroundingConfig(Section):
     transformer_feedforward: Count = 1024
     vocabulary: tuple[str, ...] = ()  # the transformer's words, built from the training text
     max_tokens: Count = 40
+    # dropout on the text encoder's sentence vector in training: a frozen BERT's vectors are the same at every
+    # step, and a head that leans on a few of their coordinates reads other people's words worse
+    text_dropout: Annotated[float, Field(ge=0, lt=1)] = 0.0
     embed_dim: Count = 128  # visual and text vectors are projected to this size and L2-normalised
     fusion_dim: Count = 64
     dense_class_head: bool = False  # a training-only head that names every cell's class (train.class_map_weight)

@@ -171,7 +171,8 @@ class GroundingModel(nn.Module):
 
     def encode_texts(self, texts: list[str]) -> Tensor:
         """(N, embed_dim) L2-normalised sentence vectors."""
-        return F.normalize(self.text_proj(self._sentence_vectors(texts)), dim=1)
+        vectors = F.dropout(self._sentence_vectors(texts), self.config.text_dropout, self.training)
+        return F.normalize(self.text_proj(vectors), dim=1)
 
     # --- image ----------------------------------------------------------------------------------------
     def visual_features(self, images: Tensor) -> dict[int, Tensor]:
