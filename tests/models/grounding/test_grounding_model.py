@@ -97,6 +97,7 @@ def test_class_maps_follow_the_segmentation_and_the_mirror():
 def test_text_dropout_acts_in_training_only():
     model = tiny_model(text_dropout=0.5)
     model.train()
+    model.text_encoder.eval()  # the transformer's own dropout off: what differs is the sentence vector's
     assert not torch.equal(model.encode_texts(["cup on box"]), model.encode_texts(["cup on box"]))
     model.eval()
     assert torch.equal(model.encode_texts(["cup on box"]), model.encode_texts(["cup on box"]))
