@@ -58,3 +58,21 @@ def tiny_grounding(encoder: str = "transformer", **overrides):
                  sentences_per_image=3, validation_images=2)
     train.update(overrides.pop("train", {}))
     return GroundingRunConfig(model=GroundingConfig(**model), train=GroundingTrainSettings(**train), **overrides)
+
+
+TINY_TRAIN = {"epochs": 1, "batch_size": 4, "limit_batches": 2, "validation_images": 2, "warmup_steps": 1}
+
+
+def cli_train(task: str, model: dict, out, tmp_path, *extra: str):
+    """``hitlgrasp train TASK`` on the sample scenes with a tiny config (``model`` keys, TINY_TRAIN),
+    through the command line; the click result."""
+    import json
+
+    from click.testing import CliRunner
+
+    from hitlgrasp.cli import main
+
+    config = tmp_path / f"tiny_{task}.json"
+    config.write_text(json.dumps({"model": model, "train": TINY_TRAIN}))
+    return CliRunner().invoke(main, ["train", task, "--data", str(SAMPLE_SIM), "--config", str(config), *extra,
+                                     "--out", str(out), "--quiet"])

@@ -13,7 +13,7 @@ from hitlgrasp.models.captioner.config import CaptionerConfig
 from hitlgrasp.models.captioner.model import Captioner, caption_vocabulary, pad_regions
 from hitlgrasp.models.captioner.reward import CorpusCiderD, subject_is_free, weighted_rewards
 from hitlgrasp.models.captioner.samples import grasp_targets
-from tiny import SAMPLE_SIM
+from tiny import SAMPLE_SIM, cli_train
 
 TINY = {"d_model": 32, "layers": 2, "heads": 2, "memory_slots": 4, "feedforward": 64, "max_words": 8,
         "dropout": 0.0}
@@ -116,18 +116,13 @@ def test_the_scene_judges_explanations():
 
 
 def test_train_xe_then_scst_evaluate_and_explain_from_the_command_line(tmp_path: Path):
-    config = tmp_path / "tiny.json"
-    config.write_text(json.dumps({"model": TINY, "train": {"epochs": 1, "batch_size": 4, "limit_batches": 2,
-                                                           "validation_images": 2, "warmup_steps": 1}}))
-    runner = CliRunner()
     xe = tmp_path / "xe"
-    result = runner.invoke(main, ["train", "captioner", "--data", str(SAMPLE_SIM), "--config", str(config),
-                                  "--out", str(xe), "--quiet"])
+    result = cli_train("captioner", TINY, xe, tmp_path)
     assert result.exit_code == 0, result.output
+    runner = CliRunner()
     scst = tmp_path / "scst"
-    result = runner.invoke(main, ["train", "captioner", "--data", str(SAMPLE_SIM), "--config", str(config),
-                                  "--set", 'train.phase="scst"', "--set", f'train.init_from="{xe / "best"}"',
-                                  "--out", str(scst), "--quiet"])
+    result = cli_train("captioner", TINY, scst, tmp_path, "--set", 'train.phase="scst"',
+                       "--set", f'train.init_from="{xe / "best"}"')
     assert result.exit_code == 0, result.output
     info = json.loads((scst / "best.json").read_text())
     assert info["config"]["train"]["phase"] == "scst"

@@ -13,7 +13,7 @@ from hitlgrasp.models.scene_graph.config import PREDICATES, SceneGraphConfig
 from hitlgrasp.models.scene_graph.model import SceneGraphModel, all_pairs
 from hitlgrasp.models.scene_graph.samples import graph_sample, object_boxes
 from hitlgrasp.structures.scene import CLASSES
-from tiny import SAMPLE_SIM
+from tiny import SAMPLE_SIM, cli_train
 
 
 @pytest.fixture(autouse=True)
@@ -74,15 +74,10 @@ def test_recall_counts_true_triples_among_the_best_and_node_accuracy_the_chosen_
 
 
 def test_train_and_eval_scenegraph_from_the_command_line(tmp_path: Path):
-    config = tmp_path / "tiny.json"
-    config.write_text(json.dumps({"model": {"hidden": 16, "rgcn_hidden": 8},
-                                  "train": {"epochs": 1, "batch_size": 4, "limit_batches": 2,
-                                            "validation_images": 2, "warmup_steps": 1}}))
-    runner = CliRunner()
     run = tmp_path / "run"
-    result = runner.invoke(main, ["train", "scenegraph", "--data", str(SAMPLE_SIM), "--config", str(config),
-                                  "--out", str(run), "--quiet"])
+    result = cli_train("scenegraph", {"hidden": 16, "rgcn_hidden": 8}, run, tmp_path)
     assert result.exit_code == 0, result.output
+    runner = CliRunner()
     out = tmp_path / "m.json"
     result = runner.invoke(main, ["eval", "scenegraph", "--data", str(SAMPLE_SIM), "--checkpoint", str(run),
                                   "--json", str(out)])
