@@ -60,6 +60,11 @@ def tiny_grounding(encoder: str = "transformer", **overrides):
     return GroundingRunConfig(model=GroundingConfig(**model), train=GroundingTrainSettings(**train), **overrides)
 
 
+# region detector settings (a dict, as a config file holds them)
+TINY_REGION_DETECTOR = {"width": 96, "height": 72, "channels": [8, 8, 16, 16, 16], "pyramid": 16, "feature_dim": 32,
+                        "anchor_sizes": [[8], [16], [32]], "rpn_post_nms_train": 50, "rpn_post_nms_test": 20,
+                        "rois_per_image": 32}
+
 TINY_TRAIN = {"epochs": 1, "batch_size": 4, "limit_batches": 2, "validation_images": 2, "warmup_steps": 1}
 
 

@@ -12,7 +12,8 @@ from hitlgrasp.evaluation.caption_eval import caption_metrics, judge
 from hitlgrasp.models.captioner.config import CaptionerConfig
 from hitlgrasp.models.captioner.model import Captioner, caption_vocabulary, pad_regions
 from hitlgrasp.models.captioner.reward import CorpusCiderD, subject_is_free, weighted_rewards
-from hitlgrasp.models.captioner.samples import grasp_targets
+from hitlgrasp.models.captioner.samples import caption_samples, grasp_targets
+from hitlgrasp.models.region_detector.cache import load_detector
 from tiny import SAMPLE_SIM, cli_train
 
 TINY = {"d_model": 32, "layers": 2, "heads": 2, "memory_slots": 4, "feedforward": 64, "max_words": 8,
@@ -115,9 +116,24 @@ def test_the_scene_judges_explanations():
     assert metrics["accuracy"] == 75.0 and metrics["n"] == 4 and metrics["CIDEr-D"] > 0
 
 
+def test_mirrored_samples_read_the_mirrored_regions_and_swap_left_and_right(tmp_path: Path):
+    detector, sha = load_detector("weights/region_detector")
+    plain = caption_samples(SAMPLE_SIM, "train", detector, sha, True, limit=2, progress=False)
+    mirrored = caption_samples(SAMPLE_SIM, "train", detector, sha, True, limit=2, progress=False, mirrored=True)
+    assert len(list((tmp_path / "cache" / "regions").glob("*.pt"))) == 2  # each has its own cache entry
+    for a, b in zip(plain, mirrored):
+        assert b.mirrored and not a.mirrored and b.record is not None and a.image_id == b.image_id
+        assert [b.in_scene(t) for t in b.targets] == a.targets
+        assert all(judge(b.in_scene(t), b.record) == (True, True) for t in b.targets)
+        # box x1 (input column 256 + 0, a fraction of the width) of the mirror is about 1 - x2 of the plain
+        assert torch.allclose((1 - a.regions[:, 258]).sort().values[:2], b.regions[:, 256].sort().values[:2],
+                              atol=0.05)
+    assert any("left" in t or "right" in t for s in mirrored for t in s.targets)
+
+
 def test_train_xe_then_scst_evaluate_and_explain_from_the_command_line(tmp_path: Path):
     xe = tmp_path / "xe"
-    result = cli_train("captioner", TINY, xe, tmp_path)
+    result = cli_train("captioner", TINY, xe, tmp_path, "--set", "train.flip=true")
     assert result.exit_code == 0, result.output
     runner = CliRunner()
     scst = tmp_path / "scst"

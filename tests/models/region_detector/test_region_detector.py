@@ -8,10 +8,9 @@ from hitlgrasp.cli import main
 from hitlgrasp.data.detection_dataset import DetectionDataset
 from hitlgrasp.models.region_detector.config import RegionDetectorConfig
 from hitlgrasp.models.region_detector.model import RegionDetector
-from tiny import SAMPLE_SIM
+from tiny import SAMPLE_SIM, TINY_REGION_DETECTOR
 
-TINY = {"width": 96, "height": 72, "channels": [8, 8, 16, 16, 16], "pyramid": 16, "feature_dim": 32,
-        "anchor_sizes": [[8], [16], [32]], "rpn_post_nms_train": 50, "rpn_post_nms_test": 20, "rois_per_image": 32}
+TINY = TINY_REGION_DETECTOR
 
 
 def tiny_detector() -> RegionDetector:

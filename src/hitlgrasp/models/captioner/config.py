@@ -44,6 +44,8 @@ class CaptionerTrainSettings(TrainSettings):
     # that sentence's subject is collision-free, else 0); "checked" (times 1 when the sentence checker finds
     # the sentence true in the scene with a collision-free subject, else 0)
     subject_reward: Literal["none", "batch", "sentence", "checked"] = "batch"
+    # also train on the mirrored images (their regions detected once and cached), targets with left and right swapped
+    flip: bool = False
     validation_images: Count | None = 200
 
 

@@ -45,7 +45,9 @@ def training(config: CaptionerRunConfig, data: Path) -> tuple[Any, Any]:
     config = _starting_config(config)
     m = config.model
     detector, sha = detector_for_training(data, m.detector, m.detector_sha256)
-    train_set = [s for s in caption_samples(data, "train", detector, sha, m.class_features) if s.targets]
+    train_set = [s for mirrored in ((False, True) if config.train.flip else (False,))
+                 for s in caption_samples(data, "train", detector, sha, m.class_features, mirrored=mirrored)
+                 if s.targets]
     val_set = caption_samples(data, "val", detector, sha, m.class_features, config.train.validation_images)
     vocabulary = m.vocabulary or caption_vocabulary([t for s in train_set for t in s.targets])
     model = m.model_copy(update={"vocabulary": tuple(vocabulary), "detector_sha256": sha,

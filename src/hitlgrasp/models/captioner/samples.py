@@ -13,6 +13,7 @@ from pathlib import Path
 from torch import Tensor
 
 from hitlgrasp.data.records import SceneRecord
+from hitlgrasp.language.words import swap_left_right
 from hitlgrasp.models.region_detector.cache import split_regions
 from hitlgrasp.models.region_detector.inputs import region_inputs
 from hitlgrasp.models.region_detector.model import RegionDetector
@@ -23,6 +24,11 @@ class CaptionSample:
     record: SceneRecord
     regions: Tensor  # (N, input_dim) region inputs
     targets: list[str]
+    mirrored: bool = False  # regions of the mirrored image, targets with left and right swapped
+
+    def in_scene(self, text: str) -> str:
+        """A sentence about this sample's image as a sentence about the record's scene (the checker's)."""
+        return swap_left_right(text) if self.mirrored else text
 
     @property
     def image_id(self) -> str:
@@ -35,8 +41,12 @@ def grasp_targets(record: SceneRecord) -> list[str]:
 
 
 def caption_samples(root: Path, split: str, detector: RegionDetector, detector_sha: str, class_features: bool,
-                    limit: int | None = None, progress: bool = True) -> list[CaptionSample]:
-    """Every image of the split (the first ``limit``), with its regions detected once and cached."""
+                    limit: int | None = None, progress: bool = True, mirrored: bool = False
+                    ) -> list[CaptionSample]:
+    """Every image of the split (the first ``limit``), with its regions detected once and cached; the
+    mirrored images with their targets' left and right swapped when ``mirrored``."""
     c = detector.config
-    return [CaptionSample(record, region_inputs(regions, c.width, c.height, class_features), grasp_targets(record))
-            for record, regions in split_regions(root, split, detector, detector_sha, limit, progress)]
+    return [CaptionSample(record, region_inputs(regions, c.width, c.height, class_features),
+                          [swap_left_right(t) for t in grasp_targets(record)] if mirrored else grasp_targets(record),
+                          mirrored)
+            for record, regions in split_regions(root, split, detector, detector_sha, limit, progress, mirrored)]

@@ -70,11 +70,12 @@ class CaptionerTask(TrainingTask):
         cider = self.cider.scores(texts, [s.targets for s in owners])
         mode = self.config.train.subject_reward
         if mode == "checked":
-            verdicts = [judge(t, s.record) for t, s in zip(texts, owners)]
+            verdicts = [judge(s.in_scene(t), s.record) for t, s in zip(texts, owners)]
             free = np.array([v[1] for v in verdicts], dtype=np.float64)
             checked = np.array([v[0] for v in verdicts], dtype=np.float64)
         else:
-            free = np.array([subject_is_free(t, s.record.scene, s.record.lvmrd.graph) for t, s in zip(texts, owners)],
+            free = np.array([subject_is_free(s.in_scene(t), s.record.scene, s.record.lvmrd.graph)
+                             for t, s in zip(texts, owners)],
                             dtype=np.float64)
             checked = None
         reward = torch.from_numpy(weighted_rewards(cider, free, mode, checked)).float()

@@ -60,12 +60,13 @@ def _unpack(packed: dict[str, Tensor]) -> list[Regions]:
 
 def cached_regions(detector: RegionDetector, detector_sha: str, image_paths: list[Path],
                    load_images: Callable[[list[int]], Tensor], batch_size: int = 8,
-                   progress: bool = True) -> list[Regions]:
+                   progress: bool = True, variant: str = "") -> list[Regions]:
     """The detector's regions of each image (in the detector's input pixels), from the cache when its key
-    matches, else detected now and cached. ``load_images(indices)`` gives a batch of detector inputs."""
+    matches, else detected now and cached. ``load_images(indices)`` gives a batch of detector inputs;
+    ``variant`` names what it does to them beyond reading (such as mirroring), so that it has its own key."""
     from tqdm import tqdm
 
-    key = f"v{CACHE_VERSION}-{detector_sha[:16]}-{images_key(image_paths)[:24]}"
+    key = f"v{CACHE_VERSION}-{detector_sha[:16]}-{images_key(image_paths)[:24]}{'-' + variant if variant else ''}"
     path = cache_dir() / f"{key}.pt"
     if path.exists():
         try:
@@ -107,19 +108,22 @@ def load_detector(name: str) -> tuple[RegionDetector, str]:
 
 
 def split_regions(root: Path, split: str, detector: RegionDetector, detector_sha: str, limit: int | None = None,
-                  progress: bool = True) -> list[tuple[SceneRecord, Regions]]:
-    """Every image of the split (the first ``limit``) with its regions, in the detector's input pixels."""
+                  progress: bool = True, mirrored: bool = False) -> list[tuple[SceneRecord, Regions]]:
+    """Every image of the split (the first ``limit``) with its regions, in the detector's input pixels; of
+    the mirrored images when ``mirrored`` (for training on flips)."""
     from hitlgrasp.data.detection_dataset import DetectionDataset
 
     c = detector.config
-    data = DetectionDataset(root, split, c.width, c.height)
-    count = min(limit or len(data), len(data))
+    data = DetectionDataset(root, split, c.width, c.height, flip=mirrored)
+    count = min(limit or len(data.records), len(data.records))
     records = [data.records[i] for i in range(count)]
+    offset = len(data.records) if mirrored else 0  # the dataset's mirrored copies follow its plain ones
 
     def load_images(indices: list[int]) -> Tensor:
-        return torch.stack([data[i].image for i in indices])
+        return torch.stack([data[offset + i].image for i in indices])
 
-    found = cached_regions(detector, detector_sha, [r.image_path for r in records], load_images, progress=progress)
+    found = cached_regions(detector, detector_sha, [r.image_path for r in records], load_images, progress=progress,
+                           variant="mirrored" if mirrored else "")
     return list(zip(records, found))
 
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Literal
 
 from pydantic import Field
 
@@ -12,6 +12,21 @@ from hitlgrasp.engine.settings import TrainSettings
 Count = Annotated[int, Field(ge=1)]
 Size = Annotated[int, Field(ge=32, le=4096)]
 Unit = Annotated[float, Field(ge=0, le=1)]
+
+
+class CropClassifierConfig(Section):
+    """The second stage that names each detected region from its own crop (crop_classifier.py)."""
+
+    size: Annotated[int, Field(ge=16, le=256)] = 48  # crops are size x size pixels
+    channels: Annotated[tuple[Count, ...], Field(min_length=2, max_length=6)] = (24, 48, 96, 192)
+    hidden: Count = 256
+    margin: Annotated[float, Field(ge=1.0, le=3.0)] = 1.15  # the crop's side over the box's longer side
+    dropout: Annotated[float, Field(ge=0, lt=1)] = 0.2
+    jitter: Annotated[float, Field(ge=0, le=1)] = 0.08  # training: box centre and size noise, fractions of it
+    loose_jitter: Annotated[float, Field(ge=0, le=1)] = 0.3  # training: a second, looser box per object
+    # how much the crop classifier's log-probabilities count against the box head's (1: only the crops)
+    crop_weight: Annotated[float, Field(ge=0, le=1)] = 1.0
+    labels_per_region: Count = 1  # a region becomes a detection of each of its this many likeliest classes
 
 
 class RegionDetectorConfig(Section):
@@ -35,6 +50,8 @@ class RegionDetectorConfig(Section):
     detections_per_image: Count = 30
     # a training-only 1x1 head naming every pyramid cell's class (train.class_map_weight)
     dense_class_head: bool = False
+    # a second stage naming each detected region from its own crop (trained by train.stage "crop_classifier")
+    crop_classifier: CropClassifierConfig | None = None
 
 
 class RegionDetectorTrainSettings(TrainSettings):
@@ -42,6 +59,10 @@ class RegionDetectorTrainSettings(TrainSettings):
     # weight of the dense class loss from a generated root's segmentation maps (needs
     # model.dense_class_head; 0: none)
     class_map_weight: Annotated[float, Field(ge=0)] = 0.0
+    # "detector": the Faster R-CNN; "crop_classifier": only the crop classifier, on top of the frozen detector
+    # of train.detector_from (a detector checkpoint, whose model settings this run keeps)
+    stage: Literal["detector", "crop_classifier"] = "detector"
+    detector_from: str | None = None
 
 
 class RegionDetectorEvalSettings(Section):

@@ -15,11 +15,12 @@ from torch import Tensor, nn
 from torchvision.models.detection import FasterRCNN
 from torchvision.models.detection.anchor_utils import AnchorGenerator
 from torchvision.models.detection.faster_rcnn import FastRCNNPredictor, TwoMLPHead
-from torchvision.ops import MultiScaleRoIAlign
+from torchvision.ops import MultiScaleRoIAlign, batched_nms
 
 from hitlgrasp.models.darknet import build_visual
 from hitlgrasp.models.dense_classes import dense_class_heads, dense_class_loss
 from hitlgrasp.models.region_detector.config import RegionDetectorConfig
+from hitlgrasp.models.region_detector.crop_classifier import CropClassifier, training_boxes
 from hitlgrasp.structures.scene import CLASSES
 
 IMAGE_MEAN = (0.485, 0.456, 0.406)
@@ -77,6 +78,27 @@ class RegionDetector(nn.Module):
         # training only: every pyramid cell's class, taught by segmentation maps (see dense_classes)
         self.dense_classes = (dense_class_heads(dict.fromkeys((int(level) for level in LEVELS), config.pyramid))
                               if config.dense_class_head else None)
+        # a second stage that names each detected region from its own crop (crop_classifier.py)
+        self.crop_classifier = CropClassifier(config.crop_classifier) if config.crop_classifier else None
+
+    def detector_parameters(self) -> list[nn.Parameter]:
+        """Everything but the crop classifier: what the crop classifier's training keeps frozen."""
+        return [p for name, p in self.named_parameters() if not name.startswith("crop_classifier.")]
+
+    def crop_loss(self, images: Tensor, targets: list[dict[str, Tensor]], generator: torch.Generator
+                  ) -> dict[str, Tensor]:
+        """The crop classifier's cross entropy on jittered true boxes and background boxes of each image
+        (mirrored at random, the text-free counterpart of the detector's flips)."""
+        if self.crop_classifier is None:
+            raise RuntimeError("this detector has no crop classifier (model.crop_classifier)")
+        batch, scaled = self.detector.transform(list(images), [dict(t) for t in targets])
+        pairs = [training_boxes(t["boxes"], t["labels"] - 1, self.crop_classifier.config, generator) for t in scaled]
+        boxes, labels = [b for b, _ in pairs], torch.cat([y for _, y in pairs])
+        if len(labels) == 0:
+            return {"loss_crop_class": images.new_zeros(())}
+        flip = torch.rand(len(labels), generator=generator) < 0.5
+        logits = self.crop_classifier(batch.tensors, boxes, flip)
+        return {"loss_crop_class": nn.functional.cross_entropy(logits, labels, label_smoothing=0.05)}
 
     def forward(self, images: Tensor, targets: list[dict[str, Tensor]], class_maps: Tensor | None = None,
                 class_map_weight: float = 0.0) -> dict[str, Tensor]:
@@ -107,7 +129,36 @@ class RegionDetector(nn.Module):
         proposals, _ = d.rpn(batch, features)
         detections, _ = d.roi_heads(features, proposals, batch.image_sizes)
         pooled = d.roi_heads.box_roi_pool(features, [det["boxes"] for det in detections], batch.image_sizes)
-        vectors = d.roi_heads.box_head(pooled).split([len(det["boxes"]) for det in detections])
+        vectors = d.roi_heads.box_head(pooled)
+        if self.crop_classifier is not None:
+            detections, vectors = self._renamed(batch.tensors, detections, vectors)
+        vectors = vectors.split([len(det["boxes"]) for det in detections])
         detections = d.transform.postprocess(detections, batch.image_sizes, sizes)
         return [Regions(det["boxes"], det["labels"] - 1, det["scores"], vec)
                 for det, vec in zip(detections, vectors)]
+
+    def _renamed(self, images: Tensor, detections: list[dict[str, Tensor]], vectors: Tensor
+                 ) -> tuple[list[dict[str, Tensor]], Tensor]:
+        """Each detection (box b, class c, score s) scored again as s^(1-w) p(c|b)^w with the crop
+        classifier's p and ``crop_weight`` w, and also offered as each of the crop classifier's
+        ``labels_per_region`` likeliest classes for b, scored the same way; duplicates that now share a
+        class are suppressed. Returns the detections and the vectors (their source region's) that remain."""
+        c = self.crop_classifier.config
+        crop = self.crop_classifier(images, [det["boxes"] for det in detections]).softmax(1)[:, 1:]
+        top = min(c.labels_per_region, len(CLASSES))
+        renamed, kept, start = [], [], 0
+        for det in detections:
+            end = start + len(det["boxes"])
+            probs = crop[start:end]
+            classes = torch.cat([det["labels"][:, None] - 1, probs.topk(top, dim=1).indices], 1)
+            rows = torch.arange(len(probs)).repeat_interleave(classes.shape[1])
+            label = classes.flatten()
+            score = det["scores"][rows] ** (1 - c.crop_weight) * probs[rows, label] ** c.crop_weight
+            keep = score >= self.config.score_threshold
+            rows, label, score = rows[keep], label[keep], score[keep]
+            keep = batched_nms(det["boxes"][rows], score, label, self.config.nms_threshold)
+            keep = keep[:self.config.detections_per_image]  # batched_nms sorts by score
+            renamed.append({"boxes": det["boxes"][rows[keep]], "labels": label[keep] + 1, "scores": score[keep]})
+            kept.append(vectors[start:end][rows[keep]])
+            start = end
+        return renamed, torch.cat(kept)

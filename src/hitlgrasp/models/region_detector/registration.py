@@ -17,14 +17,37 @@ def build_model(config: RegionDetectorRunConfig) -> Any:
     return RegionDetector(config.model)
 
 
+def _crop_stage_config(config: RegionDetectorRunConfig) -> RegionDetectorRunConfig:
+    """For ``train.stage`` "crop_classifier": the detector settings of ``train.detector_from`` with this
+    config's crop classifier, so that the frozen detector is built exactly as it was trained."""
+    from hitlgrasp.engine.checkpoint_info import CheckpointError
+    from hitlgrasp.registry import checkpoint_config
+
+    t = config.train
+    if not t.detector_from:
+        raise ConfigError("train.stage \"crop_classifier\" needs train.detector_from (a detector checkpoint)")
+    if config.model.crop_classifier is None:
+        raise ConfigError("train.stage \"crop_classifier\" needs model.crop_classifier")
+    try:
+        spec, start, _ = checkpoint_config(Path(t.detector_from))
+    except CheckpointError as err:
+        raise ConfigError(f"train.detector_from: {err}") from None
+    if spec.name != "detector":
+        raise ConfigError(f"train.detector_from: {t.detector_from} is a {spec.name} checkpoint, not a detector")
+    model = start.model.model_copy(update={"crop_classifier": config.model.crop_classifier})
+    return config.model_copy(update={"model": model})
+
+
 def training(config: RegionDetectorRunConfig, data: Path) -> tuple[Any, Any]:
     """The task (validating on val) and the train split with mirrored copies."""
     from hitlgrasp.data.detection_dataset import DetectionDataset
     from hitlgrasp.data.records import checked_train_and_val
     from hitlgrasp.models.region_detector.training import RegionDetectorTask
 
+    if config.train.stage == "crop_classifier":
+        config = _crop_stage_config(config)
     m = config.model
-    if config.train.class_map_weight and not m.dense_class_head:
+    if config.train.class_map_weight and not m.dense_class_head and config.train.stage == "detector":
         raise ConfigError("train.class_map_weight needs model.dense_class_head true")
     train_set, val_set = checked_train_and_val(DetectionDataset, data, m.width, m.height,
                                                class_maps=bool(config.train.class_map_weight))

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 from collections.abc import Iterator
+from pathlib import Path
 
 import torch
 from torch import Tensor, nn
 
 from hitlgrasp.data.detection_dataset import DetectionDataset, DetectionSample
+from hitlgrasp.engine.checkpoint_info import CheckpointError
 from hitlgrasp.engine.trainer import TrainingTask
 from hitlgrasp.evaluation.detection_eval import mean_average_precision
 from hitlgrasp.models.region_detector.config import RegionDetectorRunConfig
@@ -24,6 +26,28 @@ def detections(model: RegionDetector, data: DetectionDataset, count: int, batch_
             yield regions.boxes, regions.labels, regions.scores, sample.boxes, sample.classes
 
 
+def load_detector_weights(model: RegionDetector, checkpoint: Path) -> None:
+    """A trained detector's weights into ``model``, leaving its crop classifier as it is (a checkpoint that
+    has one too, such as the committed detector, gives only its detector); CheckpointError when the
+    checkpoint is not a detector of this model's settings."""
+    from safetensors.torch import load_file
+
+    from hitlgrasp.engine.checkpoint_info import paths
+    from hitlgrasp.registry import checkpoint_stem
+
+    weights, _ = paths(checkpoint_stem(checkpoint))
+    try:
+        tensors = load_file(str(weights))
+    except Exception as err:  # a missing or corrupt file; safetensors raises its own error types
+        raise CheckpointError(f"train.detector_from: cannot read {weights}: {err}") from None
+    own = {k: v for k, v in model.state_dict().items() if not k.startswith("crop_classifier.")}
+    given = {k[len("model."):]: v for k, v in tensors.items()
+             if k.startswith("model.") and not k.startswith("model.crop_classifier.")}
+    if set(given) != set(own) or any(given[k].shape != own[k].shape for k in own):
+        raise CheckpointError(f"train.detector_from: {weights} is not a detector of these settings")
+    model.load_state_dict({**model.state_dict(), **{k: v.to(own[k].dtype) for k, v in given.items()}})
+
+
 class RegionDetectorTask(TrainingTask):
     """Every object of every training image (and its mirror image); keeps the best val mAP@0.5."""
 
@@ -34,11 +58,24 @@ class RegionDetectorTask(TrainingTask):
         super().__init__(config)
         self.val_set = val_set
 
+    @property
+    def crop_stage(self) -> bool:
+        return self.config.train.stage == "crop_classifier"
+
     def build_model(self) -> nn.Module:
-        return RegionDetector(self.config.model)
+        """The detector; in the crop classifier's stage, with the frozen weights of ``train.detector_from``."""
+        model = RegionDetector(self.config.model)
+        if self.crop_stage:
+            load_detector_weights(model, Path(self.config.train.detector_from))
+            for parameter in model.detector_parameters():
+                parameter.requires_grad_(False)
+        return model
 
     def batch_loss(self, model: nn.Module, batch: list[DetectionSample],
                    generator: torch.Generator) -> dict[str, Tensor]:
+        if self.crop_stage:
+            inner = getattr(model, "module", model)  # under DistributedDataParallel
+            return inner.crop_loss(torch.stack([s.image for s in batch]), [s.targets for s in batch], generator)
         maps = [s.class_map for s in batch]
         class_maps = torch.stack(maps) if maps and all(m is not None for m in maps) else None
         return model(torch.stack([s.image for s in batch]), [s.targets for s in batch], class_maps,
