@@ -1,7 +1,10 @@
 """One scene through SceneText-BERT (explain, ground, grasp; target 100 ms) and a person's correction
 re-planned from the cached image features (ground the new sentence, grasp its box; target 30 ms).
 
-    .venv/bin/python benchmarks/pipeline_speed.py --data data/sim [--threads 2]
+    .venv/bin/python benchmarks/pipeline_speed.py --data data/sim [--threads 2] [--own-grounding-encoder]
+
+By default the grounding model reads the region detector's pyramid, as the pipelines do; with
+--own-grounding-encoder it runs its own copy of that encoder.
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ from pathlib import Path
 import torch
 
 from hitlgrasp.data.records import SceneRecords
+from hitlgrasp.pipelines.parts import Parts
 from hitlgrasp.pipelines.planner import Planner
 from hitlgrasp.pipelines.simulated_human import SimulatedHuman
 
@@ -24,9 +28,10 @@ def main() -> None:
     parser.add_argument("--split", default="test")
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--limit", type=int, default=100)
+    parser.add_argument("--own-grounding-encoder", action="store_true")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
-    planner = Planner()
+    planner = Planner(Parts(share_encoder=not args.own_grounding_encoder))
     records = SceneRecords(args.data, args.split)
     scene_times, replan_times = [], []
     for i in range(min(args.limit, len(records))):

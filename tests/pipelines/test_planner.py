@@ -57,3 +57,23 @@ def test_the_simulated_person_corrects_only_wrong_explanations_at_its_rate():
     assert heldout is not None and heldout.text != correction.text
     with pytest.raises(ValueError):
         SimulatedHuman(record, rate=1.5)
+
+def test_grounding_reads_the_detectors_pyramid_once_it_has_run(planner):
+    import torch
+
+    from hitlgrasp.data.transforms import image_tensor
+
+    image = SceneRecords(SAMPLE_SIM, "test")[0].load_image()
+    scene = planner.features(image)
+    model = planner.parts.grounder("bert").model
+    c = model.config
+    own = model.image_features(image_tensor(image, c.width, c.height)[None])
+    assert planner.parts.grounding_shares_detector("bert")
+    scene.regions()
+    shared = scene.grounding_features("bert")
+    for stride, value in own.items():
+        assert shared[stride].shape == value.shape
+        top = (slice(None), slice(None), slice(0, value.shape[2] // 4))  # far from the padded bottom edge
+        assert torch.allclose(shared[stride][top], value[top], atol=0.02)
+    untouched = planner.features(image)  # no detection yet: the model's own encoder, not a detection for it
+    assert torch.equal(untouched.grounding_features("bert")[16], own[16]) and "regions" not in untouched._cache

@@ -33,16 +33,25 @@ class SceneFeatures:
 
     def regions(self) -> Regions:
         """The region detector's regions, in the detector's input pixels."""
-        return self.memo("regions", lambda: self.parts.explainer().regions(self.image))
+        return self._detected()[0]
+
+    def _detected(self) -> tuple[Regions, dict[int, Tensor]]:
+        return self.memo("regions", lambda: self.parts.explainer().regions_and_pyramid(self.image))
 
     def caption(self) -> Caption:
         return self.memo("caption", lambda: self.parts.explainer().caption(self.regions()))
 
     def grounding_features(self, encoder: str) -> dict[int, Tensor]:
+        """The grounding model's image features; from the region detector's pyramid when the detector has
+        already run on this image and the grounding model reads a frozen copy of its encoder at the same
+        input size (one encoder pass for both)."""
         def make() -> dict[int, Tensor]:
             model = self.parts.grounder(encoder).model
+            c = model.config
             with torch.no_grad():
-                return model.image_features(image_tensor(self.image, model.config.width, model.config.height)[None])
+                if "regions" in self._cache and self.parts.grounding_shares_detector(encoder):
+                    return model.features_from_pyramid(self._detected()[1], c.height, c.width)
+                return model.image_features(image_tensor(self.image, c.width, c.height)[None])
 
         return self.memo(f"grounding-{encoder}", make)
 

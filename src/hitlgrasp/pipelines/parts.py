@@ -25,6 +25,8 @@ class Parts:
     kgpn: Path = DEFAULT_GRASP_WEIGHTS["oracle"]
     end2end: Path = DEFAULT_GRASP_WEIGHTS["end2end"]
     scene_graph: Path = DEFAULT_SCENE_GRAPH_WEIGHTS
+    # the grounding model may read the region detector's pyramid instead of running its own copy of that encoder
+    share_encoder: bool = True
     _loaded: dict[str, Any] = field(default_factory=dict, repr=False)
 
     def _load(self, key: str, stem: Path, task: str) -> Any:
@@ -48,6 +50,18 @@ class Parts:
     def grounder(self, encoder: str) -> Any:
         """The grounding model of ``encoder`` as loaded (model and config; the threshold is in its eval)."""
         return self._load(f"grounding-{encoder}", self.grounding[encoder], "grounding")
+
+    def grounding_shares_detector(self, encoder: str) -> bool:
+        """Whether the grounding model of ``encoder`` may read the explainer's detector pyramid instead of
+        running its own encoder: it holds the detector's encoder weights, frozen, at the same input size."""
+        key = f"shares-{encoder}"
+        if not self.share_encoder:
+            return False
+        if key not in self._loaded:
+            model, detector = self.grounder(encoder).model, self.explainer().detector
+            same_size = (model.config.width, model.config.height) == (detector.config.width, detector.config.height)
+            self._loaded[key] = same_size and model.shares_encoder_with(detector.detector.backbone.body)
+        return self._loaded[key]
 
     def grasp_detector(self, with_k: bool) -> Any:
         return self._load("kgpn" if with_k else "end2end", self.kgpn if with_k else self.end2end, "grasp").model

@@ -12,6 +12,7 @@ from typing import Any
 
 import torch
 from PIL import Image
+from torch import Tensor
 
 from hitlgrasp.data.transforms import image_tensor
 from hitlgrasp.models.captioner.model import Caption, Captioner, pad_regions
@@ -49,8 +50,15 @@ class Explainer:
     @torch.inference_mode()
     def regions(self, image: Image.Image) -> Regions:
         """The detector's regions in the detector's input pixels."""
+        return self.regions_and_pyramid(image)[0]
+
+    @torch.inference_mode()
+    def regions_and_pyramid(self, image: Image.Image) -> tuple[Regions, dict[int, Tensor]]:
+        """The regions and the detector's encoder pyramid of the image at the detector's input size (padded
+        as the detector pads it), for a model that can share that pass."""
         c = self.detector.config
-        return self.detector.detect(image_tensor(image, c.width, c.height)[None])[0]
+        regions, pyramid = self.detector.detect_with_pyramid(image_tensor(image, c.width, c.height)[None])
+        return regions[0], pyramid
 
     @torch.inference_mode()
     def caption(self, regions: Regions) -> Caption:

@@ -183,6 +183,27 @@ class GroundingModel(nn.Module):
         """Per stride, the image's share of the first fusion layer: (B, fusion_dim, H, W)."""
         return self._fusion_inputs(self.visual_features(images))
 
+    def features_from_pyramid(self, pyramid: dict[int, Tensor], height: int, width: int) -> dict[int, Tensor]:
+        """:meth:`image_features` from a feature pyramid that an identical encoder computed on the image padded
+        below and right (the region detector's, :meth:`RegionDetector.detect_with_pyramid`): each stride's
+        map cut to the cells that a ``height`` x ``width`` input gives."""
+        feats = {}
+        for s in self.strides:
+            rows, columns = height, width
+            for _ in range(s.bit_length() - 1):  # each stride-2 convolution (kernel 3, padding 1) halves, rounding up
+                rows, columns = (rows + 1) // 2, (columns + 1) // 2
+            feats[s] = pyramid[s][:, :, :rows, :columns]
+        return self._fusion_inputs(feats)
+
+    def shares_encoder_with(self, encoder: nn.Module) -> bool:
+        """Whether ``encoder`` (a region detector's Darknet and pyramid) holds this model's frozen visual
+        weights exactly, so that its pyramid may stand in for this model's own."""
+        if not self.config.freeze_visual:
+            return False
+        own, other = self.visual.state_dict(), encoder.state_dict()
+        return own.keys() == other.keys() and all(
+            own[k].shape == other[k].shape and torch.equal(own[k].to(other[k].dtype), other[k]) for k in own)
+
     def _fusion_inputs(self, feats: dict[int, Tensor]) -> dict[int, Tensor]:
         out = {}
         for s in self.strides:

@@ -122,6 +122,13 @@ class RegionDetector(nn.Module):
     @torch.no_grad()
     def detect(self, images: Tensor) -> list[Regions]:
         """Detections with one feature vector each, for a batch of (3, H, W) images in [0, 1]."""
+        return self.detect_with_pyramid(images)[0]
+
+    @torch.no_grad()
+    def detect_with_pyramid(self, images: Tensor) -> tuple[list[Regions], dict[int, Tensor]]:
+        """:meth:`detect`, and the encoder's feature pyramid per stride, of the batch as the detector padded
+        it (to a multiple of 32 pixels, below and right): a model that reads a copy of this encoder, as the
+        grounding model does, can share this one pass."""
         d = self.detector
         sizes = [tuple(image.shape[-2:]) for image in images]
         batch, _ = d.transform(list(images))
@@ -134,8 +141,9 @@ class RegionDetector(nn.Module):
             detections, vectors = self._renamed(batch.tensors, detections, vectors)
         vectors = vectors.split([len(det["boxes"]) for det in detections])
         detections = d.transform.postprocess(detections, batch.image_sizes, sizes)
-        return [Regions(det["boxes"], det["labels"] - 1, det["scores"], vec)
-                for det, vec in zip(detections, vectors)]
+        regions = [Regions(det["boxes"], det["labels"] - 1, det["scores"], vec)
+                   for det, vec in zip(detections, vectors)]
+        return regions, {int(level): value for level, value in features.items()}
 
     def _renamed(self, images: Tensor, detections: list[dict[str, Tensor]], vectors: Tensor
                  ) -> tuple[list[dict[str, Tensor]], Tensor]:
