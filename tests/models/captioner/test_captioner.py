@@ -75,6 +75,9 @@ def test_learns_one_sentence_and_beam_search_says_it_with_a_high_probability():
     assert all(0.5 < c.score <= 1.0 for c in captions)
     greedy = model.beam_search(model.encode(regions, padding), padding, beam_size=1)
     assert [c.text for c in greedy] == SENTENCES[:2]
+    beams = model.beam_candidates(model.encode(regions, padding), padding, beam_size=3)
+    assert [b[0].text for b in beams] == SENTENCES[:2] and all(len(b) == 3 for b in beams)
+    assert all(b[0].log_probability >= b[1].log_probability >= b[2].log_probability for b in beams)
 
 
 def test_sampled_sentences_carry_a_log_probability_with_gradient():
@@ -149,6 +152,11 @@ def test_train_xe_then_scst_evaluate_and_explain_from_the_command_line(tmp_path:
                                   "--json", str(metrics), "--predictions", str(predictions)])
     assert result.exit_code == 0, result.output
     assert {"accuracy", "subject_accuracy", "CIDEr-D"} <= set(json.loads(metrics.read_text()))
+    top = tmp_path / "top.json"
+    result = runner.invoke(main, ["eval", "captioner", "--data", str(SAMPLE_SIM), "--checkpoint", str(scst),
+                                  "--top-beam", "--json", str(top)])
+    assert result.exit_code == 0, result.output
+    assert set(json.loads(top.read_text())) == set(json.loads(metrics.read_text()))
     lines = [json.loads(line) for line in predictions.read_text().splitlines()]
     assert len(lines) == 2 and set(lines[0]) == {"image_id", "text", "score"}
     image = SAMPLE_SIM / "JPEGImages" / f"{lines[0]['image_id']}.jpg"

@@ -30,6 +30,10 @@ class CaptionerConfig(Section):
     dropout: Unit = 0.1
     max_words: Count = 12
     beam_size: Count = 3
+    # say the most probable beam whose relation the detected regions bear out (region_check.py), regions
+    # scored at least region_min_score; off: the most probable beam
+    region_check: bool = True
+    region_min_score: Unit = 0.3
     vocabulary: tuple[str, ...] = ()  # words of the training targets, built at training
 
 

@@ -280,6 +280,12 @@ class Captioner(nn.Module):
     def beam_search(self, encoded: list[Tensor], region_padding: Tensor, beam_size: int | None = None
                     ) -> list[Caption]:
         """The most probable sentence per image under beam search, with its log-probability."""
+        return [beams[0] for beams in self.beam_candidates(encoded, region_padding, beam_size)]
+
+    @torch.no_grad()
+    def beam_candidates(self, encoded: list[Tensor], region_padding: Tensor, beam_size: int | None = None
+                        ) -> list[list[Caption]]:
+        """Every final beam per image, most probable first, each with its log-probability."""
         k = beam_size or self.config.beam_size
         b, vocab = len(region_padding), len(self.config.vocabulary)
         encoded = [e.repeat_interleave(k, 0) for e in encoded]
@@ -306,8 +312,8 @@ class Captioner(nn.Module):
             done = done[rows] | (word.reshape(-1) == EOS_ID)
             if done.all():
                 break
-        best = scores.argmax(1)
-        return [Caption(self.text(tokens[i * k + int(best[i]), 1:].tolist()), float(scores[i, best[i]]))
+        order = scores.argsort(1, descending=True)
+        return [[Caption(self.text(tokens[i * k + int(j), 1:].tolist()), float(scores[i, j])) for j in order[i]]
                 for i in range(b)]
 
 

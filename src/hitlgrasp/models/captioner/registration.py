@@ -69,6 +69,8 @@ def evaluate(model: Any, config: CaptionerRunConfig, request: EvalRequest) -> Ev
 
     predictions = request.options.get("predictions")
     ensure_writable_file(predictions)
+    if request.options.get("top_beam"):
+        model.config = model.config.model_copy(update={"region_check": False})
     m = config.model
     detector, sha = load_matching_detector(m.detector, m.detector_sha256)
     samples = caption_samples(request.data, request.split, detector, sha, m.class_features, request.limit,
@@ -90,7 +92,9 @@ def eval_options() -> list[Any]:
     import click
 
     return [click.Option(["--predictions"], type=click.Path(dir_okay=False, path_type=Path),
-                         help='Write each image\'s explanation as JSON lines {"image_id", "text", "score"}.')]
+                         help='Write each image\'s explanation as JSON lines {"image_id", "text", "score"}.'),
+            click.Option(["--top-beam"], is_flag=True,
+                         help="Say the most probable beam, without checking it against the detected regions.")]
 
 
 SPEC = register(TaskSpec(

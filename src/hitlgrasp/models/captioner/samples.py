@@ -16,7 +16,7 @@ from hitlgrasp.data.records import SceneRecord
 from hitlgrasp.language.words import swap_left_right
 from hitlgrasp.models.region_detector.cache import split_regions
 from hitlgrasp.models.region_detector.inputs import region_inputs
-from hitlgrasp.models.region_detector.model import RegionDetector
+from hitlgrasp.models.region_detector.model import RegionDetector, Regions
 
 
 @dataclass
@@ -25,6 +25,7 @@ class CaptionSample:
     regions: Tensor  # (N, input_dim) region inputs
     targets: list[str]
     mirrored: bool = False  # regions of the mirrored image, targets with left and right swapped
+    detected: Regions | None = None  # the regions' boxes, classes and scores (no features), for region_check
 
     def in_scene(self, text: str) -> str:
         """A sentence about this sample's image as a sentence about the record's scene (the checker's)."""
@@ -48,5 +49,5 @@ def caption_samples(root: Path, split: str, detector: RegionDetector, detector_s
     c = detector.config
     return [CaptionSample(record, region_inputs(regions, c.width, c.height, class_features),
                           [swap_left_right(t) for t in grasp_targets(record)] if mirrored else grasp_targets(record),
-                          mirrored)
+                          mirrored, Regions(regions.boxes, regions.labels, regions.scores, regions.features[:, :0]))
             for record, regions in split_regions(root, split, detector, detector_sha, limit, progress, mirrored)]

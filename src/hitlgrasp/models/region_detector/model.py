@@ -87,8 +87,8 @@ class RegionDetector(nn.Module):
 
     def crop_loss(self, images: Tensor, targets: list[dict[str, Tensor]], generator: torch.Generator
                   ) -> dict[str, Tensor]:
-        """The crop classifier's cross entropy on jittered true boxes and background boxes of each image
-        (mirrored at random, the text-free counterpart of the detector's flips)."""
+        """The crop classifier's cross entropy on jittered true boxes and background boxes of each image,
+        each crop mirrored at random."""
         if self.crop_classifier is None:
             raise RuntimeError("this detector has no crop classifier (model.crop_classifier)")
         batch, scaled = self.detector.transform(list(images), [dict(t) for t in targets])
