@@ -15,6 +15,7 @@ import sys
 import torch.nn.functional as F
 from torch import Tensor
 
+from hitlgrasp.models.darknet import cut_to_input
 from hitlgrasp.models.grounding.model import GroundingModel
 
 DIVISOR = 32  # torchvision's GeneralizedRCNNTransform size_divisible, which the region detector keeps
@@ -25,14 +26,7 @@ def padded_visual_features(self: GroundingModel, images: Tensor) -> dict[int, Te
     the cells of the unpadded image, as ``features_from_pyramid`` cuts the detector's."""
     height, width = images.shape[-2:]
     normalised = F.pad((images - self.mean) / self.std, (0, (-width) % DIVISOR, 0, (-height) % DIVISOR))
-    feats = self.visual(normalised)
-    cut = {}
-    for stride, value in feats.items():
-        rows, columns = height, width
-        for _ in range(stride.bit_length() - 1):
-            rows, columns = (rows + 1) // 2, (columns + 1) // 2
-        cut[stride] = value[:, :, :rows, :columns]
-    return cut
+    return cut_to_input(self.visual(normalised), self.strides, height, width)
 
 
 def main() -> None:

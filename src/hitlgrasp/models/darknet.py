@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections import OrderedDict
+from collections.abc import Iterable
 
 from torch import Tensor, nn
 from torchvision.ops import FeaturePyramidNetwork
@@ -11,6 +12,25 @@ from torchvision.ops import FeaturePyramidNetwork
 def conv_bn(cin: int, cout: int, kernel: int, stride: int = 1) -> nn.Sequential:
     return nn.Sequential(nn.Conv2d(cin, cout, kernel, stride, kernel // 2, bias=False), nn.BatchNorm2d(cout),
                          nn.LeakyReLU(0.1, inplace=True))
+
+
+def feature_cells(height: int, width: int, stride: int) -> tuple[int, int]:
+    """Rows and columns of the map at ``stride`` for a ``height`` x ``width`` input: each stride-2
+    convolution (kernel 3, padding 1) halves the size, rounding up."""
+    for _ in range(stride.bit_length() - 1):
+        height, width = (height + 1) // 2, (width + 1) // 2
+    return height, width
+
+
+def cut_to_input(pyramid: dict[int, Tensor], strides: Iterable[int], height: int, width: int
+                 ) -> dict[int, Tensor]:
+    """Each stride's map of an input padded below and right, cut to the cells of the unpadded
+    ``height`` x ``width`` input (what the region detector's padding adds, taken off again)."""
+    cut = {}
+    for stride in strides:
+        rows, columns = feature_cells(height, width, stride)
+        cut[stride] = pyramid[stride][:, :, :rows, :columns]
+    return cut
 
 
 class Residual(nn.Module):

@@ -19,7 +19,7 @@ from torch import Tensor, nn
 
 from hitlgrasp.language.text_encoders import BertSentenceEncoder, TransformerSentenceEncoder
 from hitlgrasp.language.words import Vocabulary
-from hitlgrasp.models.darknet import Residual, build_visual, conv_bn
+from hitlgrasp.models.darknet import Residual, build_visual, conv_bn, cut_to_input
 from hitlgrasp.models.dense_classes import dense_class_heads, dense_class_loss
 from hitlgrasp.models.grounding.config import GroundingConfig
 from hitlgrasp.structures.scene import CLASSES
@@ -187,13 +187,7 @@ class GroundingModel(nn.Module):
         """:meth:`image_features` from a feature pyramid that an identical encoder computed on the image padded
         below and right (the region detector's, :meth:`RegionDetector.detect_with_pyramid`): each stride's
         map cut to the cells that a ``height`` x ``width`` input gives."""
-        feats = {}
-        for s in self.strides:
-            rows, columns = height, width
-            for _ in range(s.bit_length() - 1):  # each stride-2 convolution (kernel 3, padding 1) halves, rounding up
-                rows, columns = (rows + 1) // 2, (columns + 1) // 2
-            feats[s] = pyramid[s][:, :, :rows, :columns]
-        return self._fusion_inputs(feats)
+        return self._fusion_inputs(cut_to_input(pyramid, self.strides, height, width))
 
     def shares_encoder_with(self, encoder: nn.Module) -> bool:
         """Whether ``encoder`` (a region detector's Darknet and pyramid) holds this model's frozen visual
