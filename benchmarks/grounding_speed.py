@@ -1,9 +1,11 @@
 """Time to ground one sentence on one image, image and text encoders included (no cached sentence vectors).
 
     .venv/bin/python benchmarks/grounding_speed.py --data data/sim [--encoder bert|transformer] [--checkpoint CKPT]
+        [--no-regions]
 
 Also times a correction on an image already seen (the text encoder and fusion only), as the
-interactive loop re-plans after a person's sentence.
+interactive loop re-plans after a person's sentence. A model with a region choice runs the region
+detector on each image too (the pipelines have its regions already), unless ``--no-regions``.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from pathlib import Path
 import torch
 
 from hitlgrasp.data.grounding_dataset import GroundingDataset
+from hitlgrasp.models.grounding.inference import grounding_threshold, region_reader
 from hitlgrasp.paths import DEFAULT_GROUNDING_WEIGHTS
 from hitlgrasp.registry import load
 
@@ -28,10 +31,13 @@ def main() -> None:
     parser.add_argument("--checkpoint", type=Path)
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--limit", type=int, default=200)
+    parser.add_argument("--no-regions", action="store_true", help="the one-stage model's own box")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     loaded = load(args.checkpoint or DEFAULT_GROUNDING_WEIGHTS[args.encoder])
     model, config = loaded.model, loaded.config
+    reader = region_reader(config, not args.no_regions)
+    threshold = grounding_threshold(config, reader is not None)
     data = GroundingDataset(args.data, args.split, config.model.width, config.model.height, styles=("human",))
     whole, correction = [], []
     index = torch.zeros(1, dtype=torch.long)
@@ -43,17 +49,18 @@ def main() -> None:
         model._text_cache.clear()
         start = time.perf_counter()
         features = model.image_features(sample.image[None])
-        model.ground_features(features, index, [text], config.eval.threshold)
+        tables = None if reader is None else [reader.table(sample.image)]
+        model.ground_features(features, index, [text], threshold, tables)
         whole.append(time.perf_counter() - start)
         model._text_cache.clear()
         start = time.perf_counter()
-        model.ground_features(features, index, [text + " please"], config.eval.threshold)
+        model.ground_features(features, index, [text + " please"], threshold, tables)
         correction.append(time.perf_counter() - start)
     whole, correction = whole[1:], correction[1:]  # the first call warms up
     print(f"{args.encoder}: median {1000 * statistics.median(whole):.1f} ms per sentence and image "
           f"(p90 {1000 * sorted(whole)[int(0.9 * (len(whole) - 1))]:.1f}); a correction on a seen image "
           f"{1000 * statistics.median(correction):.1f} ms; {len(whole)} images, {args.threads} threads, "
-          f"{config.model.width}x{config.model.height}")
+          f"{config.model.width}x{config.model.height}, {'with' if reader else 'without'} the region detector")
 
 
 if __name__ == "__main__":

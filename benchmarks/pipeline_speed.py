@@ -2,6 +2,7 @@
 re-planned from the cached image features (ground the new sentence, grasp its box; target 30 ms).
 
     .venv/bin/python benchmarks/pipeline_speed.py --data data/sim [--threads 2] [--own-grounding-encoder]
+        [--own-grounding-box]
 
 By default the grounding model reads the region detector's pyramid, as the pipelines do; with
 --own-grounding-encoder it runs its own copy of that encoder.
@@ -29,9 +30,11 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--limit", type=int, default=100)
     parser.add_argument("--own-grounding-encoder", action="store_true")
+    parser.add_argument("--own-grounding-box", action="store_true",
+                        help="the grounding model's own box, not chosen among the detector's regions")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
-    planner = Planner(Parts(share_encoder=not args.own_grounding_encoder))
+    planner = Planner(Parts(share_encoder=not args.own_grounding_encoder, grounding_regions=not args.own_grounding_box))
     records = SceneRecords(args.data, args.split)
     scene_times, replan_times = [], []
     for i in range(min(args.limit, len(records))):

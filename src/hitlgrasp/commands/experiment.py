@@ -51,6 +51,8 @@ def common_options(command):
         click.option("--own-grounding-encoder", "own_encoder", is_flag=True,
                      help="The grounding model runs its own image encoder instead of reading the region "
                           "detector's pyramid (slower; exact at the image's bottom edge)."),
+        click.option("--own-grounding-box", "own_box", is_flag=True,
+                     help="The grounding model's own box, without choosing among the region detector's regions."),
     ]):
         command = option(command)
     return command
@@ -70,8 +72,8 @@ def experiment() -> None:
 @click.option("--ask-threshold", type=click.FloatRange(0, 1),
               help="SceneText-Ask-BERT asks below this confidence (default: configs/ask.json, chosen on val).")
 def table1_command(data_root: Path, split: str, protocol: str, out: Path, seed: int, limit: int | None,
-                   force: bool, quiet: bool, own_encoder: bool, intervention_rate: float, ask_signal: str | None,
-                   ask_threshold: float | None) -> None:
+                   force: bool, quiet: bool, own_encoder: bool, own_box: bool, intervention_rate: float,
+                   ask_signal: str | None, ask_threshold: float | None) -> None:
     """Every pipeline of the paper's Table 1 (and the asking robot) on one split: OUT/table1.md and .json;
     on val also OUT/ask.json, the asking robot's operating point."""
     from hitlgrasp.data.vmrd import DatasetError
@@ -85,7 +87,7 @@ def table1_command(data_root: Path, split: str, protocol: str, out: Path, seed: 
     default = default_ask_policy()
     policy = AskPolicy(ask_signal or default.signal, default.threshold if ask_threshold is None else ask_threshold)
     try:
-        planner = Planner(Parts(share_encoder=not own_encoder))
+        planner = Planner(Parts(share_encoder=not own_encoder, grounding_regions=not own_box))
         found = list(outcomes(planner, data_root, split, protocol, intervention_rate, seed, policy, limit, not quiet))
         result = table(found, protocol, intervention_rate, policy)
     except (DatasetError, CheckpointError) as err:
@@ -110,7 +112,7 @@ def table1_command(data_root: Path, split: str, protocol: str, out: Path, seed: 
 @click.option("--k", default="5", show_default=True, type=click.Choice(["1", "3", "5", "10"]),
               help="F1 from P@k and R@k (the metric's cut-offs).")
 def curve_command(data_root: Path, split: str, protocol: str, out: Path, seed: int, limit: int | None, force: bool,
-                  quiet: bool, own_encoder: bool, k: str) -> None:
+                  quiet: bool, own_encoder: bool, own_box: bool, k: str) -> None:
     """F1 of SceneText-BERT and SceneText-Interv-BERT at intervention rates 0, 25, 50, 75 and 100%:
     OUT/intervention_curve.md, .json and .png."""
     from hitlgrasp.data.vmrd import DatasetError
@@ -122,7 +124,7 @@ def curve_command(data_root: Path, split: str, protocol: str, out: Path, seed: i
     md, js, png = prepare_out(out, ("intervention_curve.md", "intervention_curve.json", "intervention_curve.png"),
                               force)
     try:
-        planner = Planner(Parts(share_encoder=not own_encoder))
+        planner = Planner(Parts(share_encoder=not own_encoder, grounding_regions=not own_box))
         result = intervention_curve(planner, data_root, split, int(k), seed, protocol, limit, not quiet)
     except (DatasetError, CheckpointError) as err:
         fail([str(p) for p in err.problems] if isinstance(err, DatasetError) else str(err))

@@ -38,8 +38,11 @@ def export_command(checkpoint: Path, out: Path, full_precision: bool, force: boo
 @click.option("--encoder", type=click.Choice(["bert", "transformer"]), default="bert", show_default=True,
               help="Which committed grounding weights to use.")
 @click.option("--checkpoint", type=click.Path(path_type=Path), help="A grounding checkpoint instead.")
+@click.option("--no-regions", is_flag=True,
+              help="The one-stage model's own box, without choosing among the region detector's regions.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
-def ground_command(image: Path, text: str, encoder: str, checkpoint: Path | None, as_json: bool) -> None:
+def ground_command(image: Path, text: str, encoder: str, checkpoint: Path | None, no_regions: bool,
+                   as_json: bool) -> None:
     """Find the object a sentence means in IMAGE (any image file), or say it is not there."""
     import json
 
@@ -47,7 +50,7 @@ def ground_command(image: Path, text: str, encoder: str, checkpoint: Path | None
     from hitlgrasp.engine.checkpoint import CheckpointError
     from hitlgrasp.language.sentences import SentenceError, check_sentence
     from hitlgrasp.language.text_encoders import TextEncoderError
-    from hitlgrasp.models.grounding.inference import ground_image
+    from hitlgrasp.models.grounding.inference import ground_image, grounding_threshold, region_reader
     from hitlgrasp.paths import DEFAULT_GROUNDING_WEIGHTS
     from hitlgrasp.registry import load
 
@@ -57,8 +60,10 @@ def ground_command(image: Path, text: str, encoder: str, checkpoint: Path | None
         loaded = load(checkpoint or DEFAULT_GROUNDING_WEIGHTS[encoder])
         if loaded.spec.name != "grounding":
             fail(f"{checkpoint} is a {loaded.spec.name} checkpoint, not grounding")
-        answer = ground_image(loaded.model, picture, text, loaded.config.eval.threshold)
-    except (SentenceError, ImageError, CheckpointError, TextEncoderError) as err:
+        reader = region_reader(loaded.config, not no_regions)
+        threshold = grounding_threshold(loaded.config, reader is not None)
+        answer = ground_image(loaded.model, picture, text, threshold, reader)
+    except (SentenceError, ImageError, CheckpointError, TextEncoderError, ValueError) as err:
         fail(str(err))
     if as_json:
         click.echo(json.dumps(answer))

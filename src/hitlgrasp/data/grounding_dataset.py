@@ -16,12 +16,13 @@ from torch.utils.data import Dataset
 
 from hitlgrasp.data.class_maps import check_class_maps, class_map
 from hitlgrasp.data.records import SceneRecord, SceneRecords
+from hitlgrasp.data.scene_graph import RELATIONS
 from hitlgrasp.data.transforms import scene_view
 from hitlgrasp.language.grammar import absent_class, human_phrasing, robot_phrasings
 from hitlgrasp.language.words import swap_left_right
 from hitlgrasp.structures.scene import CLASSES
 
-RELATIONS = ("on", "under", "left", "right")
+MIRRORED_RELATION = {"left": "right", "right": "left"}
 
 
 @dataclass(frozen=True)
@@ -31,6 +32,9 @@ class Query:
     text: str
     subject: int | None
     style: str = "robot"
+    # the scene's own descriptions also say the other named object (VMRD index) and the relation
+    object: int | None = None
+    relation: str | None = None
 
 
 @dataclass
@@ -66,7 +70,8 @@ def grounding_sample(record: SceneRecord, width: int, height: int, flip: bool = 
                      styles: tuple[str, ...] = ("robot", "human"), with_class_map: bool = False) -> GroundingSample:
     view = scene_view(record, width, height, flip)
     boxes = {o.index: view.object_boxes[n] for n, o in enumerate(record.scene.objects)}
-    queries = [Query(swap_left_right(d.text) if flip else d.text, d.subject, d.style)
+    queries = [Query(swap_left_right(d.text) if flip else d.text, d.subject, d.style, d.object,
+                     MIRRORED_RELATION.get(d.relation, d.relation) if flip else d.relation)
                for d in record.lvmrd.descriptions if d.style in styles]
     return GroundingSample(record.image_id, view.image, boxes, queries, {o.index: o.name for o in record.scene.objects},
                            class_map(record, width, height, flip) if with_class_map else None, flip)

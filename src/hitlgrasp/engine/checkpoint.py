@@ -12,7 +12,8 @@ from torch import nn
 from hitlgrasp.engine.checkpoint_info import CheckpointError, paths, read_info
 from hitlgrasp.files import atomic_write, atomic_write_text
 
-__all__ = ["CheckpointError", "export_weights", "load_checkpoint", "paths", "read_info", "save_checkpoint"]
+__all__ = ["CheckpointError", "export_weights", "load_checkpoint", "load_weights_but", "paths", "read_info",
+           "save_checkpoint"]
 
 
 def _optimizer_tensors(optimizer: torch.optim.Optimizer) -> tuple[dict[str, torch.Tensor], dict]:
@@ -32,6 +33,25 @@ def model_state(model: nn.Module) -> dict[str, torch.Tensor]:
     pretrained encoder from its own folder leaves the frozen part out), else its whole state dict."""
     state = getattr(model, "checkpoint_state", None)
     return state() if callable(state) else model.state_dict()
+
+
+def load_weights_but(model: nn.Module, stem: Path, part: str, option: str) -> None:
+    """A trained model's weights into ``model``, leaving the module named ``part`` as it is (for a later
+    stage that trains that part alone on a frozen model; a checkpoint that has the part too gives only the
+    rest). CheckpointError, naming the config ``option``, when the checkpoint is not of these settings."""
+    weights, _ = paths(stem)
+    try:
+        tensors = load_file(str(weights))
+    except Exception as err:  # a missing or corrupt file; safetensors raises its own error types
+        raise CheckpointError(f"{option}: cannot read {weights}: {err}") from None
+    external = getattr(model, "external_keys", None)
+    skipped = external() if callable(external) else set()
+    own = {k: v for k, v in model.state_dict().items() if not k.startswith(f"{part}.") and k not in skipped}
+    given = {k[len("model."):]: v for k, v in tensors.items()
+             if k.startswith("model.") and not k.startswith(f"model.{part}.")}
+    if set(given) != set(own) or any(given[k].shape != own[k].shape for k in own):
+        raise CheckpointError(f"{option}: {weights} is not a model of these settings")
+    model.load_state_dict({**model.state_dict(), **{k: v.to(own[k].dtype) for k, v in given.items()}})
 
 
 def save_checkpoint(stem: Path, model: nn.Module, info: dict, optimizer: torch.optim.Optimizer | None = None,

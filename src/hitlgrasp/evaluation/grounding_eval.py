@@ -21,7 +21,7 @@ class Grounder(Protocol):
     def image_features(self, images: torch.Tensor) -> dict: ...
 
     def ground_features(self, features: dict, image_index: torch.Tensor, texts: list[str],
-                        threshold: float = 0.5) -> Sequence[Any]: ...
+                        threshold: float = 0.5, regions: list[Any] | None = None) -> Sequence[Any]: ...
 
 
 @dataclass(frozen=True)
@@ -31,14 +31,17 @@ class Outcome:
     box_correct: bool  # the box has IoU >= the threshold with the subject's box (False when absent)
 
 
-def ground_outcomes(model: Grounder, items: Iterable[tuple[torch.Tensor, dict[int, torch.Tensor], list[Query]]],
-                    batch_size: int = 32, iou: float = 0.5, progress: bool = False,
-                    total: int | None = None) -> list[Outcome]:
-    """Each image's features once, then its sentences in batches."""
+Item = tuple[torch.Tensor, dict[int, torch.Tensor], list[Query], Any]
+
+
+def ground_outcomes(model: Grounder, items: Iterable[Item], batch_size: int = 32, iou: float = 0.5,
+                    progress: bool = False, total: int | None = None) -> list[Outcome]:
+    """Each image's features once, then its sentences in batches. An item is (image, the objects' boxes,
+    the queries, the image's region table or None: see ``GroundingModel.ground_features``)."""
     model.eval()
     outcomes: list[Outcome] = []
-    for image, boxes, queries in tqdm(items, total=total, desc="eval grounding", disable=None if progress else True,
-                                      leave=False):
+    for image, boxes, queries, table in tqdm(items, total=total, desc="eval grounding",
+                                             disable=None if progress else True, leave=False):
         if not queries:
             continue
         with torch.no_grad():
@@ -46,7 +49,9 @@ def ground_outcomes(model: Grounder, items: Iterable[tuple[torch.Tensor, dict[in
         for start in range(0, len(queries), batch_size):
             chunk = queries[start:start + batch_size]
             index = torch.zeros(len(chunk), dtype=torch.long)
-            for query, result in zip(chunk, model.ground_features(features, index, [q.text for q in chunk], 0.0)):
+            results = model.ground_features(features, index, [q.text for q in chunk], 0.0,
+                                            None if table is None else [table])
+            for query, result in zip(chunk, results):
                 present = query.subject is not None
                 correct = present and box_iou(result.box, boxes[query.subject].tolist()) >= iou
                 outcomes.append(Outcome(present, result.score, correct))

@@ -27,6 +27,8 @@ class Parts:
     scene_graph: Path = DEFAULT_SCENE_GRAPH_WEIGHTS
     # the grounding model may read the region detector's pyramid instead of running its own copy of that encoder
     share_encoder: bool = True
+    # a grounding model with a region choice chooses its box among the explainer's regions (region_choice.py)
+    grounding_regions: bool = True
     _loaded: dict[str, Any] = field(default_factory=dict, repr=False)
 
     def _load(self, key: str, stem: Path, task: str) -> Any:
@@ -62,6 +64,14 @@ class Parts:
             same_size = (model.config.width, model.config.height) == (detector.config.width, detector.config.height)
             self._loaded[key] = same_size and model.shares_encoder_with(detector.detector.backbone.body)
         return self._loaded[key]
+
+    def grounding_reads_regions(self, encoder: str) -> bool:
+        """Whether the grounding model of ``encoder`` chooses its box among the explainer's regions: it has a
+        region choice, made with the explainer's region detector."""
+        if not self.grounding_regions:
+            return False
+        choice = self.grounder(encoder).model.config.region_choice
+        return choice is not None and choice.detector_sha256 == self.explainer().captioner.config.detector_sha256
 
     def grasp_detector(self, with_k: bool) -> Any:
         return self._load("kgpn" if with_k else "end2end", self.kgpn if with_k else self.end2end, "grasp").model

@@ -21,6 +21,8 @@ from dataclasses import dataclass, field, replace
 import torch
 
 from hitlgrasp.models.grasp_detector.model import GraspPrediction
+from hitlgrasp.models.grounding.inference import grounding_threshold
+from hitlgrasp.models.grounding.region_choice import RegionTable
 from hitlgrasp.models.scene_graph.inference import most_graspable
 from hitlgrasp.pipelines.ask import AskPolicy
 from hitlgrasp.pipelines.features import SceneFeatures
@@ -94,8 +96,14 @@ class Planner:
     def _ground(self, scene: SceneFeatures, text: str, encoder: str) -> tuple[Box, float, bool]:
         loaded = self.parts.grounder(encoder)
         model = loaded.model
-        result = model.ground_features(scene.grounding_features(encoder), torch.tensor([0]), [text],
-                                       loaded.config.eval.threshold)[0]
+        tables = None
+        if self.parts.grounding_reads_regions(encoder):
+            c = self.parts.explainer().detector.config
+            tables = [scene.memo(("region-table", encoder), lambda: RegionTable.from_regions(
+                scene.regions(), model.config.width / c.width, model.config.height / c.height))]
+        threshold = grounding_threshold(loaded.config, tables is not None)
+        result = model.ground_features(scene.grounding_features(encoder), torch.tensor([0]), [text], threshold,
+                                       tables)[0]
         sx, sy = scene.image.width / model.config.width, scene.image.height / model.config.height
         x1, y1, x2, y2 = result.box
         return [x1 * sx, y1 * sy, x2 * sx, y2 * sy], result.score, result.found

@@ -36,7 +36,7 @@ def test_frozen_bert_stays_out_of_the_checkpoint_and_comes_back_from_its_folder(
 def test_frozen_vectors_are_cached_and_equal_to_a_fresh_encoding(frozen):
     frozen.train()
     assert not frozen.text_encoder.training  # no dropout in a frozen encoder, so a cache is exact
-    a = frozen._sentence_vectors(["toothpaste on box", "the mug on the carton"])
+    a = frozen.sentence_vectors(["toothpaste on box", "the mug on the carton"])
     b = frozen.text_encoder(["the mug on the carton"])
     assert torch.allclose(a[1], b[0], atol=1e-5) and "toothpaste on box" in frozen._text_cache
 
@@ -79,7 +79,7 @@ def test_a_full_sentence_cache_never_drops_a_sentence_of_the_batch(frozen, monke
 
     monkeypatch.setattr(grounding_model, "TEXT_CACHE", 3)
     frozen._text_cache.clear()
-    frozen._sentence_vectors(["a cup", "a box", "a pen"])
-    vectors = frozen._sentence_vectors(["a cup", "a mug", "a knife", "a cup"])  # old hits, then new ones
+    frozen.sentence_vectors(["a cup", "a box", "a pen"])
+    vectors = frozen.sentence_vectors(["a cup", "a mug", "a knife", "a cup"])  # old hits, then new ones
     assert vectors.shape[0] == 4 and len(frozen._text_cache) == 3
     assert "a cup" in frozen._text_cache and "a box" not in frozen._text_cache

@@ -14,6 +14,21 @@ Size = Annotated[int, Field(ge=32, le=4096)]
 Anchor = tuple[Annotated[float, Field(gt=0)], Annotated[float, Field(gt=0)]]
 
 
+class RegionChoiceConfig(Section):
+    """Choosing the grounded box among the region detector's regions (region_choice.py); the weights and
+    the threshold are chosen on val by ``train.stage "region_choice"``."""
+
+    # the region detector whose regions are read (a checkpoint stem; relative: to the project)
+    detector: str = "weights/region_detector"
+    detector_sha256: str = ""  # of the detector weights the choice was made with; filled in at training
+    hidden: Count = 256  # of the head that reads the sentence's classes and relation
+    subject_weight: Annotated[float, Field(ge=0, le=1)] = 0.5
+    pair_weight: Annotated[float, Field(ge=0, le=1)] = 0.2
+    found_weight: Annotated[float, Field(ge=0, le=1)] = 0.3  # of the best region's subject score in "found"
+    threshold: Annotated[float, Field(ge=0, le=1)] = 0.5  # "not found" below this found score
+    min_mass: Annotated[float, Field(ge=0, le=1)] = 1e-3  # below this, the model's own box stands
+
+
 class GroundingConfig(Section):
     """Visual encoder, text encoder, fusion with the 8-channel coordinate map, YOLOv3-style head."""
 
@@ -53,6 +68,8 @@ class GroundingConfig(Section):
     # (k-means with IoU distance over the object boxes of generated sim training scenes, at 160x120)
     anchors: Annotated[tuple[Anchor, ...], Field(min_length=1)] = (
         (10.5, 29.5), (21.5, 20), (28.5, 28.5), (20.5, 41), (47, 19), (39.5, 32), (32, 45.5), (47, 41), (53.5, 55.5))
+    # choose the box among the region detector's regions by what the sentence names (None: the model's own)
+    region_choice: RegionChoiceConfig | None = None
 
 
 class GroundingTrainSettings(TrainSettings):
@@ -71,6 +88,10 @@ class GroundingTrainSettings(TrainSettings):
     # pyramid must be the detector's. None: from scratch
     visual_init: str | None = None
     validation_images: Count | None = 150
+    # "region_choice": train only the head that reads a sentence's classes and relation, on the trained
+    # grounding model of train.grounding_from (frozen), and choose model.region_choice's weights on val
+    stage: Literal["grounding", "region_choice"] = "grounding"
+    grounding_from: str | None = None
 
 
 class GroundingEvalSettings(Section):

@@ -10,13 +10,31 @@ from hitlgrasp.data.transforms import image_tensor
 from hitlgrasp.language.sentences import check_sentence
 
 
-def ground_image(model: Any, image: Image.Image, text: str, threshold: float) -> dict[str, Any]:
+def grounding_threshold(config: Any, with_regions: bool) -> float:
+    """The "not found" threshold chosen on val for a grounding run config: the region choice's when the box
+    is chosen among the detector's regions, else the one-stage model's own."""
+    choice = config.model.region_choice
+    return choice.threshold if with_regions and choice is not None else config.eval.threshold
+
+
+def region_reader(config: Any, use_regions: bool = True) -> Any:
+    """The region detector that a grounding model with a region choice reads (None without one, or when
+    ``use_regions`` is False); ValueError when it is not the detector the choice was made with."""
+    from hitlgrasp.models.grounding.region_choice import RegionReader
+
+    choice = config.model.region_choice
+    return RegionReader.load(choice.detector, choice.detector_sha256) if use_regions and choice else None
+
+
+def ground_image(model: Any, image: Image.Image, text: str, threshold: float, reader: Any = None) -> dict[str, Any]:
     """``{"found": True, "box": [x1, y1, x2, y2], "score": s}`` in the image's own pixels, or
-    ``{"found": False, "reason": ..., "score": s}``. Raises SentenceError for a sentence it cannot read."""
+    ``{"found": False, "reason": ..., "score": s}``; with a :class:`RegionReader`, the box is chosen among
+    its detector's regions. Raises SentenceError for a sentence it cannot read."""
     text = check_sentence(text)
     config = model.config
     tensor = image_tensor(image, config.width, config.height)
-    result = model.ground(tensor[None], [text], threshold=threshold)[0]
+    regions = None if reader is None else [reader.table(tensor)]
+    result = model.ground(tensor[None], [text], threshold=threshold, regions=regions)[0]
     sx, sy = image.width / config.width, image.height / config.height
     x1, y1, x2, y2 = result.box
     if not result.found:
@@ -24,4 +42,3 @@ def ground_image(model: Any, image: Image.Image, text: str, threshold: float) ->
                 "score": round(result.score, 4)}
     return {"found": True, "box": [round(x1 * sx, 1), round(y1 * sy, 1), round(x2 * sx, 1), round(y2 * sy, 1)],
             "score": round(result.score, 4)}
-

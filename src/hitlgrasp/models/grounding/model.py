@@ -22,6 +22,13 @@ from hitlgrasp.language.words import Vocabulary
 from hitlgrasp.models.darknet import Residual, build_visual, conv_bn, cut_to_input
 from hitlgrasp.models.dense_classes import dense_class_heads, dense_class_loss
 from hitlgrasp.models.grounding.config import GroundingConfig
+from hitlgrasp.models.grounding.region_choice import (
+    RegionScores,
+    RegionTable,
+    SentenceParts,
+    found_score,
+    region_scores,
+)
 from hitlgrasp.structures.scene import CLASSES
 
 IMAGE_MEAN = (0.485, 0.456, 0.406)
@@ -101,6 +108,9 @@ class GroundingModel(nn.Module):
         # training only: every cell's class (or none) from the visual features, taught by segmentation maps
         self.dense_classes = dense_class_heads({int(k): self.visual.out_channels[int(k)] for k in keys}
                                                ) if config.dense_class_head else None
+        # reads a sentence's classes and relation, to choose among the region detector's regions (region_choice.py)
+        self.sentence_parts = (SentenceParts(self.text_encoder.out_dim, config.region_choice.hidden)
+                               if config.region_choice else None)
         self.register_buffer("anchors", torch.tensor(config.anchors, dtype=torch.float32), persistent=False)
         self.register_buffer("mean", torch.tensor(IMAGE_MEAN).view(1, 3, 1, 1), persistent=False)
         self.register_buffer("std", torch.tensor(IMAGE_STD).view(1, 3, 1, 1), persistent=False)
@@ -129,7 +139,7 @@ class GroundingModel(nn.Module):
 
     def train(self, mode: bool = True) -> GroundingModel:
         super().train(mode)
-        if self.config.encoder == "bert" and self.text_frozen:
+        if self.text_frozen:
             self.text_encoder.eval()  # a frozen encoder keeps its dropout off, so its vectors can be cached
         if self.config.freeze_visual:
             self.visual.eval()  # and a frozen visual encoder keeps its batch-norm statistics
@@ -153,7 +163,7 @@ class GroundingModel(nn.Module):
         external = self.external_keys()
         return {k: v for k, v in self.state_dict().items() if k not in external}
 
-    def _sentence_vectors(self, texts: list[str]) -> Tensor:
+    def sentence_vectors(self, texts: list[str]) -> Tensor:
         if not self.text_frozen:
             return self.text_encoder(texts)
         cache = self._text_cache
@@ -171,7 +181,7 @@ class GroundingModel(nn.Module):
 
     def encode_texts(self, texts: list[str]) -> Tensor:
         """(N, embed_dim) L2-normalised sentence vectors."""
-        vectors = F.dropout(self._sentence_vectors(texts), self.config.text_dropout, self.training)
+        vectors = F.dropout(self.sentence_vectors(texts), self.config.text_dropout, self.training)
         return F.normalize(self.text_proj(vectors), dim=1)
 
     # --- image ----------------------------------------------------------------------------------------
@@ -315,14 +325,44 @@ class GroundingModel(nn.Module):
     # --- inference ------------------------------------------------------------------------------------
     @torch.no_grad()
     def ground_features(self, features: dict[int, Tensor], image_index: Tensor, texts: list[str],
-                        threshold: float = 0.5) -> list[GroundingResult]:
-        """One result per sentence, from image features already computed (a correction costs only this)."""
+                        threshold: float = 0.5, regions: list[RegionTable] | None = None) -> list[GroundingResult]:
+        """One result per sentence, from image features already computed (a correction costs only this).
+        With ``regions`` (per image of ``features``, in the model's input pixels) and a model that has a
+        region choice, the box is chosen among the regions and ``threshold`` applies to the found score of
+        region_choice.py (``model.region_choice.threshold`` is the one chosen on val)."""
         logits, deltas = self.score(features, image_index, self.encode_texts(texts))
         probs = logits.softmax(1)
+        grid = self._anchor_grid(features)
         best = probs[:, :-1].argmax(1)
-        boxes = self.decode(self._anchor_grid(features)[best], deltas[torch.arange(len(texts)), best])
-        scores = (1.0 - probs[:, -1]).tolist()
-        return [GroundingResult(tuple(box), score, score >= threshold) for box, score in zip(boxes.tolist(), scores)]
+        boxes = self.decode(grid[best], deltas[torch.arange(len(texts)), best])
+        scores = 1.0 - probs[:, -1]
+        choice = self.config.region_choice
+        if regions is not None and choice is not None and self.sentence_parts is not None:
+            for image in image_index.unique().tolist():
+                rows = (image_index == image).nonzero().squeeze(1)
+                evidence = self.region_evidence(probs[rows], deltas[rows], grid, [texts[n] for n in rows.tolist()],
+                                                regions[image])
+                scores[rows] = found_score(probs[rows, -1], evidence, choice.found_weight)
+                if evidence.mass.shape[1] == 0:
+                    continue
+                combined = evidence.combined(choice.subject_weight, choice.pair_weight)
+                pick = combined.argmax(1)
+                trusted = evidence.mass[torch.arange(len(rows)), pick] >= choice.min_mass
+                chosen = regions[image].boxes.to(boxes)[pick]
+                boxes[rows] = torch.where(trusted[:, None], chosen, boxes[rows])
+        return [GroundingResult(tuple(box), score, score >= threshold)
+                for box, score in zip(boxes.tolist(), scores.tolist())]
+
+    def region_evidence(self, probs: Tensor, deltas: Tensor, grid: Tensor, texts: list[str],
+                        table: RegionTable) -> RegionScores:
+        """The factors of region_choice.py for sentences about one image, from :meth:`score`'s softmax
+        (N, T + 1) and box terms (N, T, 4)."""
+        if self.sentence_parts is None:
+            raise ValueError("this grounding model has no region choice (model.region_choice)")
+        reading = self.sentence_parts(self.sentence_vectors(texts))
+        anchor_boxes = torch.stack([self.decode(grid, d) for d in deltas])
+        return region_scores(probs[:, :-1], anchor_boxes, reading, RegionTable(table.boxes.to(probs),
+                                                                                table.classes.to(probs)))
 
     def decode(self, anchors: Tensor, deltas: Tensor) -> Tensor:
         """(N, 4) boxes from anchor rows of :meth:`_anchor_grid` and their box terms, clipped to the image."""
@@ -337,8 +377,9 @@ class GroundingModel(nn.Module):
 
     @torch.no_grad()
     def ground(self, images: Tensor, texts: list[str], image_index: Tensor | None = None,
-               threshold: float = 0.5) -> list[GroundingResult]:
+               threshold: float = 0.5, regions: list[RegionTable] | None = None) -> list[GroundingResult]:
         """Ground each sentence in its image (``image_index``; default: sentence n in image n)."""
         if image_index is None:
             image_index = torch.arange(len(texts))
-        return self.ground_features(self.image_features(images), image_index.to(images.device), texts, threshold)
+        return self.ground_features(self.image_features(images), image_index.to(images.device), texts, threshold,
+                                    regions)

@@ -4,15 +4,20 @@ from __future__ import annotations
 
 import random
 from collections.abc import Iterator
+from pathlib import Path
 
 import torch
 from torch import Tensor, nn
 
 from hitlgrasp.data.grounding_dataset import GroundingDataset, GroundingSample, Query, absent_query
+from hitlgrasp.data.scene_graph import RELATIONS
+from hitlgrasp.engine.checkpoint import load_weights_but
 from hitlgrasp.engine.trainer import ParameterGroup, TrainingTask
 from hitlgrasp.evaluation.grounding_eval import choose_threshold, ground_outcomes, grounding_metrics
+from hitlgrasp.evaluation.metrics import box_iou
 from hitlgrasp.models.grounding.config import GroundingRunConfig
 from hitlgrasp.models.grounding.model import GroundingModel
+from hitlgrasp.models.grounding.region_choice import Evidence, RegionReader, RegionTable, choose_weights, evidence_rows
 from hitlgrasp.structures.scene import CLASSES
 
 VALIDATION_QUERIES = {"robot": 6, "human": 4}  # per val image, drawn once, plus one absent sentence per style
@@ -63,9 +68,22 @@ class GroundingTask(TrainingTask):
         super().__init__(config)
         self.val_set = val_set
         self._visual_cache: dict[tuple[str, bool], dict[int, Tensor]] = {}
+        self._val_tables: list[RegionTable] | None = None
+
+    @property
+    def choice_stage(self) -> bool:
+        return self.config.train.stage == "region_choice"
 
     def build_model(self) -> nn.Module:
         model = GroundingModel(self.config.model)
+        if self.choice_stage:  # the trained model of train.grounding_from, frozen but for the sentence head
+            from hitlgrasp.registry import checkpoint_stem
+
+            stem = checkpoint_stem(Path(self.config.train.grounding_from))
+            load_weights_but(model, stem, "sentence_parts", "train.grounding_from")
+            for name, parameter in model.named_parameters():
+                parameter.requires_grad_(name.startswith("sentence_parts."))
+            return model
         if self.config.train.visual_init:
             start_visual_from_detector(model, self.config.train.visual_init)
         return model
@@ -83,6 +101,8 @@ class GroundingTask(TrainingTask):
                    generator: torch.Generator) -> dict[str, Tensor]:
         s = self.config.train
         rng = random.Random(int(torch.randint(2**31 - 1, (1,), generator=generator)))
+        if self.choice_stage:
+            return self._sentence_parts_loss(getattr(model, "module", model), batch, rng)
         index, texts, boxes = [], [], []
         for n, sample in enumerate(batch):
             for _ in range(s.sentences_per_image):
@@ -102,6 +122,23 @@ class GroundingTask(TrainingTask):
         return model(images, torch.tensor(index), texts, boxes, s.box_loss_weight, objects, s.auxiliary_weight,
                      class_maps, s.class_map_weight, visual)
 
+    def _sentence_parts_loss(self, model: GroundingModel, batch: list[GroundingSample],
+                             rng: random.Random) -> dict[str, Tensor]:
+        """The sentence head's cross entropy on the scene's own descriptions (their subject's and object's
+        classes and relation; a mirrored image's with left and right swapped), from frozen sentence vectors."""
+        texts, labels = [], []
+        for sample in batch:
+            known = [q for q in sample.queries if q.subject is not None and q.object is not None and q.relation]
+            for query in rng.sample(known, min(len(known), self.config.train.sentences_per_image)):
+                texts.append(query.text)
+                labels.append((CLASSES.index(sample.names[query.subject]), CLASSES.index(sample.names[query.object]),
+                               RELATIONS.index(query.relation)))
+        if not texts:
+            return {"loss_sentence_parts": next(model.sentence_parts.parameters()).sum() * 0.0}
+        model.text_encoder.eval()  # frozen: its vectors are the same at every step, so they are cached
+        target = torch.tensor(labels)
+        return {"loss_sentence_parts": model.sentence_parts.loss(model.sentence_vectors(texts), *target.T)}
+
     def _frozen_visual_features(self, model: nn.Module, batch: list[GroundingSample],
                                 images: Tensor) -> dict[int, Tensor] | None:
         """A frozen visual encoder's output, computed once per training image (and mirror) and kept in half
@@ -120,16 +157,20 @@ class GroundingTask(TrainingTask):
         return {s: torch.stack([self._visual_cache[key][s] for key in keys]).float()
                 for s in self._visual_cache[keys[0]]}
 
-    def _validation_items(self) -> Iterator[tuple[Tensor, dict[int, Tensor], list[Query]]]:
+    def _validation_count(self) -> int:
         limit = self.config.train.validation_images
-        count = len(self.val_set) if limit is None else min(limit, len(self.val_set))
-        for i in range(count):
+        return len(self.val_set) if limit is None else min(limit, len(self.val_set))
+
+    def _validation_items(self) -> Iterator[tuple[Tensor, dict[int, Tensor], list[Query], None]]:
+        for i in range(self._validation_count()):
             sample = self.val_set[i]
-            yield sample.image, sample.boxes, validation_queries(sample)
+            yield sample.image, sample.boxes, validation_queries(sample), None
 
     def validate(self, model: nn.Module) -> dict[str, float]:
         if self.val_set is None or len(self.val_set) == 0:
             return {}
+        if self.choice_stage:
+            return self._choose_region_weights(getattr(model, "module", model))
         outcomes = ground_outcomes(model, self._validation_items(), self.config.eval.batch_size,
                                    self.config.eval.iou)
         threshold = choose_threshold(outcomes)
@@ -139,3 +180,36 @@ class GroundingTask(TrainingTask):
         return {"val_score": (m["acc@0.5"] + m["rejected_absent"]) / 2, "acc@0.5": m["acc@0.5"],
                 "rejected_absent": m["rejected_absent"], "rejected_present": m["rejected_present"],
                 "threshold": threshold}
+
+    @torch.no_grad()
+    def _choose_region_weights(self, model: GroundingModel) -> dict[str, float]:
+        """The region choice's weights and threshold, chosen on the val sample's sentences and recorded in
+        the config that the checkpoint keeps."""
+        choice = self.config.model.region_choice
+        model.eval()
+        if self._val_tables is None:  # the detector's regions of the val sample do not change: detect once
+            reader = RegionReader.load(choice.detector, choice.detector_sha256)
+            self._val_tables = [reader.table(self.val_set[i].image) for i in range(self._validation_count())]
+        items: list[Evidence] = []
+        for i, table in enumerate(self._val_tables):
+            sample = self.val_set[i]
+            queries = validation_queries(sample)
+            texts = [q.text for q in queries]
+            features = model.image_features(sample.image[None])
+            logits, deltas = model.score(features, torch.zeros(len(texts), dtype=torch.long), model.encode_texts(texts))
+            probs = logits.softmax(1)
+            grid = model._anchor_grid(features)
+            scores = model.region_evidence(probs, deltas, grid, texts, table)
+            best = probs[:, :-1].argmax(1)
+            own = model.decode(grid[best], deltas[torch.arange(len(texts)), best])
+            truth = [None if q.subject is None else sample.boxes[q.subject].tolist() for q in queries]
+            iou = self.config.eval.iou
+            region_correct = torch.tensor([[t is not None and box_iou(b, t) >= iou for b in table.boxes.tolist()]
+                                           for t in truth], dtype=torch.bool).view(len(texts), len(table.boxes))
+            own_correct = [t is not None and box_iou(b, t) >= iou for b, t in zip(own.tolist(), truth)]
+            items += evidence_rows(scores, region_correct, own_correct, probs[:, -1], [t is not None for t in truth])
+        chosen = choose_weights(items, choice.min_mass)
+        update = {k: chosen[k] for k in ("subject_weight", "pair_weight", "found_weight", "threshold")}
+        model_config = self.config.model.model_copy(update={"region_choice": choice.model_copy(update=update)})
+        self.config = self.config.model_copy(update={"model": model_config})
+        return {"val_score": (chosen["acc@0.5"] + chosen["rejected_absent"]) / 2} | chosen

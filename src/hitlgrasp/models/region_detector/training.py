@@ -9,7 +9,7 @@ import torch
 from torch import Tensor, nn
 
 from hitlgrasp.data.detection_dataset import DetectionDataset, DetectionSample
-from hitlgrasp.engine.checkpoint_info import CheckpointError
+from hitlgrasp.engine.checkpoint import load_weights_but
 from hitlgrasp.engine.trainer import TrainingTask
 from hitlgrasp.evaluation.detection_eval import mean_average_precision
 from hitlgrasp.models.region_detector.config import RegionDetectorRunConfig
@@ -30,22 +30,9 @@ def load_detector_weights(model: RegionDetector, checkpoint: Path) -> None:
     """A trained detector's weights into ``model``, leaving its crop classifier as it is (a checkpoint that
     has one too, such as the committed detector, gives only its detector); CheckpointError when the
     checkpoint is not a detector of this model's settings."""
-    from safetensors.torch import load_file
-
-    from hitlgrasp.engine.checkpoint_info import paths
     from hitlgrasp.registry import checkpoint_stem
 
-    weights, _ = paths(checkpoint_stem(checkpoint))
-    try:
-        tensors = load_file(str(weights))
-    except Exception as err:  # a missing or corrupt file; safetensors raises its own error types
-        raise CheckpointError(f"train.detector_from: cannot read {weights}: {err}") from None
-    own = {k: v for k, v in model.state_dict().items() if not k.startswith("crop_classifier.")}
-    given = {k[len("model."):]: v for k, v in tensors.items()
-             if k.startswith("model.") and not k.startswith("model.crop_classifier.")}
-    if set(given) != set(own) or any(given[k].shape != own[k].shape for k in own):
-        raise CheckpointError(f"train.detector_from: {weights} is not a detector of these settings")
-    model.load_state_dict({**model.state_dict(), **{k: v.to(own[k].dtype) for k, v in given.items()}})
+    load_weights_but(model, checkpoint_stem(checkpoint), "crop_classifier", "train.detector_from")
 
 
 class RegionDetectorTask(TrainingTask):
