@@ -66,6 +66,13 @@ def absent_query(present: set[str], rng: random.Random, style: str = "robot") ->
     return Query(text, None, "absent")
 
 
+def with_absent_queries(sample: GroundingSample, styles: tuple[str, ...] = ("robot", "human")) -> list[Query]:
+    """The sample's own queries plus one absent-object sentence per phrasing style, seeded by the image
+    id, so that every evaluation of an image grounds the same sentences."""
+    rng = random.Random(f"absent-{sample.image_id}")
+    return sample.queries + [absent_query(sample.classes, rng, style) for style in styles]
+
+
 def grounding_sample(record: SceneRecord, width: int, height: int, flip: bool = False,
                      styles: tuple[str, ...] = ("robot", "human"), with_class_map: bool = False) -> GroundingSample:
     view = scene_view(record, width, height, flip)

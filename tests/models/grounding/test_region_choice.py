@@ -178,3 +178,19 @@ def test_the_region_choice_stage_trains_only_the_sentence_head_and_chooses_weigh
                                     "--checkpoint", str(out / "best"), "--json", str(tmp_path / "own.json")])
     assert own.exit_code == 0, own.output
     assert json.loads((tmp_path / "own.json").read_text())["threshold"] == trained.config.eval.threshold
+
+
+def test_a_mirrored_scenes_descriptions_swap_left_and_right_in_their_relation_too():
+    from hitlgrasp.data.grounding_dataset import grounding_sample
+    from hitlgrasp.data.records import SceneRecords
+    from tiny import SAMPLE_SIM
+
+    for record in SceneRecords(SAMPLE_SIM):
+        plain, mirrored = grounding_sample(record, 96, 72), grounding_sample(record, 96, 72, flip=True)
+        for a, b in zip(plain.queries, mirrored.queries):
+            assert (a.subject, a.object) == (b.subject, b.object) and a.relation in RELATIONS
+            swapped = {"left": "right", "right": "left"}.get(a.relation, a.relation)
+            assert b.relation == swapped
+        if any(q.relation in ("left", "right") for q in plain.queries):
+            return
+    pytest.fail("no sample scene says left or right")

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import random
 from pathlib import Path
 from typing import Any
 
@@ -91,16 +90,14 @@ def default_checkpoint(options: dict[str, Any]) -> Path:
 
 
 def _split_items(request: EvalRequest, config: GroundingRunConfig, reader: Any):
-    from hitlgrasp.data.grounding_dataset import GroundingDataset, absent_query
+    from hitlgrasp.data.grounding_dataset import GroundingDataset, with_absent_queries
 
     styles = PHRASINGS[request.options["phrasing"]]
     data = GroundingDataset(request.data, request.split, config.model.width, config.model.height, styles=styles)
     count = min(request.limit or len(data), len(data))
     for i in range(count):
         sample = data[i]
-        rng = random.Random(f"absent-{sample.image_id}")
-        absent = [absent_query(sample.classes, rng, style) for style in styles]
-        yield sample.image, sample.boxes, sample.queries + absent, reader and reader.table(sample.image)
+        yield sample.image, sample.boxes, with_absent_queries(sample, styles), reader and reader.table(sample.image)
 
 
 def _file_items(request: EvalRequest, config: GroundingRunConfig, reader: Any):

@@ -9,7 +9,7 @@ from pathlib import Path
 import torch
 from torch import Tensor, nn
 
-from hitlgrasp.data.grounding_dataset import GroundingDataset, GroundingSample, Query, absent_query
+from hitlgrasp.data.grounding_dataset import GroundingDataset, GroundingSample, Query, absent_query, with_absent_queries
 from hitlgrasp.data.scene_graph import RELATIONS
 from hitlgrasp.engine.checkpoint import load_weights_but
 from hitlgrasp.engine.trainer import ParameterGroup, TrainingTask
@@ -183,8 +183,9 @@ class GroundingTask(TrainingTask):
 
     @torch.no_grad()
     def _choose_region_weights(self, model: GroundingModel) -> dict[str, float]:
-        """The region choice's weights and threshold, chosen on the val sample's sentences and recorded in
-        the config that the checkpoint keeps."""
+        """The region choice's weights and threshold, chosen on every sentence of the val images (and one
+        absent-object sentence per phrasing, as ``hitlgrasp eval grounding`` grounds them): the 5% rule on
+        true sentences then holds where it is measured. Recorded in the config that the checkpoint keeps."""
         choice = self.config.model.region_choice
         model.eval()
         if self._val_tables is None:  # the detector's regions of the val sample do not change: detect once
@@ -193,7 +194,7 @@ class GroundingTask(TrainingTask):
         items: list[Evidence] = []
         for i, table in enumerate(self._val_tables):
             sample = self.val_set[i]
-            queries = validation_queries(sample)
+            queries = with_absent_queries(sample)
             texts = [q.text for q in queries]
             features = model.image_features(sample.image[None])
             logits, deltas = model.score(features, torch.zeros(len(texts), dtype=torch.long), model.encode_texts(texts))
