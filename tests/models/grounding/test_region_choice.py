@@ -178,6 +178,12 @@ def test_the_region_choice_stage_trains_only_the_sentence_head_and_chooses_weigh
                                     "--checkpoint", str(out / "best"), "--json", str(tmp_path / "own.json")])
     assert own.exit_code == 0, own.output
     assert json.loads((tmp_path / "own.json").read_text())["threshold"] == trained.config.eval.threshold
+    image = str(SAMPLE_SIM / "JPEGImages" / "00001.jpg")
+    for extra in ([], ["--no-regions"]):
+        grounded = CliRunner().invoke(main, ["ground", image, "the cans on the paper", "--checkpoint",
+                                             str(out / "best"), "--json", *extra])
+        assert grounded.exit_code == 0, grounded.output
+        assert json.loads(grounded.output)["found"] in (True, False)
 
 
 def test_a_mirrored_scenes_descriptions_swap_left_and_right_in_their_relation_too():
