@@ -330,11 +330,7 @@ class GroundingModel(nn.Module):
         With ``regions`` (per image of ``features``, in the model's input pixels) and a model that has a
         region choice, the box is chosen among the regions and ``threshold`` applies to the found score of
         region_choice.py (``model.region_choice.threshold`` is the one chosen on val)."""
-        logits, deltas = self.score(features, image_index, self.encode_texts(texts))
-        probs = logits.softmax(1)
-        grid = self._anchor_grid(features)
-        best = probs[:, :-1].argmax(1)
-        boxes = self.decode(grid[best], deltas[torch.arange(len(texts)), best])
+        probs, deltas, grid, boxes = self.own_answer(features, image_index, texts)
         scores = 1.0 - probs[:, -1]
         choice = self.config.region_choice
         if regions is not None and choice is not None and self.sentence_parts is not None:
@@ -353,10 +349,19 @@ class GroundingModel(nn.Module):
         return [GroundingResult(tuple(box), score, score >= threshold)
                 for box, score in zip(boxes.tolist(), scores.tolist())]
 
+    def own_answer(self, features: dict[int, Tensor], image_index: Tensor, texts: list[str]
+                   ) -> tuple[Tensor, Tensor, Tensor, Tensor]:
+        """The one-stage model's answer: the softmax over anchors and "not in the scene" (N, T + 1), the box
+        terms (N, T, 4), the anchor grid (T, 5), and each sentence's best anchor's box (N, 4)."""
+        logits, deltas = self.score(features, image_index, self.encode_texts(texts))
+        probs = logits.softmax(1)
+        grid = self._anchor_grid(features)
+        best = probs[:, :-1].argmax(1)
+        return probs, deltas, grid, self.decode(grid[best], deltas[torch.arange(len(texts)), best])
+
     def region_evidence(self, probs: Tensor, deltas: Tensor, grid: Tensor, texts: list[str],
                         table: RegionTable) -> RegionScores:
-        """The factors of region_choice.py for sentences about one image, from :meth:`score`'s softmax
-        (N, T + 1) and box terms (N, T, 4)."""
+        """The factors of region_choice.py for sentences about one image, from :meth:`own_answer`."""
         if self.sentence_parts is None:
             raise ValueError("this grounding model has no region choice (model.region_choice)")
         reading = self.sentence_parts(self.sentence_vectors(texts))

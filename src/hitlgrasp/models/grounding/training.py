@@ -188,7 +188,7 @@ class GroundingTask(TrainingTask):
         true sentences then holds where it is measured. Recorded in the config that the checkpoint keeps."""
         choice = self.config.model.region_choice
         model.eval()
-        if self._val_tables is None:  # the detector's regions of the val sample do not change: detect once
+        if self._val_tables is None:  # the detector's regions of the val images do not change: detect once
             reader = RegionReader.load(choice.detector, choice.detector_sha256)
             self._val_tables = [reader.table(self.val_set[i].image) for i in range(self._validation_count())]
         items: list[Evidence] = []
@@ -197,12 +197,8 @@ class GroundingTask(TrainingTask):
             queries = with_absent_queries(sample)
             texts = [q.text for q in queries]
             features = model.image_features(sample.image[None])
-            logits, deltas = model.score(features, torch.zeros(len(texts), dtype=torch.long), model.encode_texts(texts))
-            probs = logits.softmax(1)
-            grid = model._anchor_grid(features)
+            probs, deltas, grid, own = model.own_answer(features, torch.zeros(len(texts), dtype=torch.long), texts)
             scores = model.region_evidence(probs, deltas, grid, texts, table)
-            best = probs[:, :-1].argmax(1)
-            own = model.decode(grid[best], deltas[torch.arange(len(texts)), best])
             truth = [None if q.subject is None else sample.boxes[q.subject].tolist() for q in queries]
             iou = self.config.eval.iou
             region_correct = torch.tensor([[t is not None and box_iou(b, t) >= iou for b in table.boxes.tolist()]
