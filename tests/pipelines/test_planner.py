@@ -77,3 +77,19 @@ def test_grounding_reads_the_detectors_pyramid_once_it_has_run(planner):
         assert torch.allclose(shared[stride][top], value[top], atol=0.02)
     untouched = planner.features(image)  # no detection yet: the model's own encoder, not a detection for it
     assert torch.equal(untouched.grounding_features("bert")[16], own[16]) and "regions" not in untouched._cache
+
+
+def test_the_committed_grounding_chooses_its_box_among_the_explainers_regions(planner):
+    from hitlgrasp.pipelines.parts import Parts
+
+    image = SceneRecords(SAMPLE_SIM, "test")[0].load_image()
+    scene = planner.features(image)
+    assert planner.parts.grounding_reads_regions("bert")
+    plan = planner.scene_text(scene, "bert")
+    detector = planner.parts.explainer().detector.config
+    sx, sy = image.width / detector.width, image.height / detector.height
+    region_boxes = [[x1 * sx, y1 * sy, x2 * sx, y2 * sy] for x1, y1, x2, y2 in scene.regions().boxes.tolist()]
+    assert plan.box is not None  # this scene's explanation is found
+    assert any(max(abs(a - b) for a, b in zip(plan.box, box)) < 1e-3 for box in region_boxes)
+    assert ("region-table", "bert") in scene._cache
+    assert not Parts(grounding_regions=False).grounding_reads_regions("bert")
