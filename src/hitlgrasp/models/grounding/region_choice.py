@@ -186,19 +186,51 @@ def evidence_rows(scores: RegionScores, region_correct: Tensor, own_correct: lis
                      float(absent[n]), present[n]) for n in range(len(present))]
 
 
-def box_accuracy(items: list[Evidence], subject_weight: float, pair_weight: float, min_mass: float) -> list[bool]:
-    """Per sentence with a subject: whether the box chosen with these weights fits it."""
-    right = []
-    for item in items:
-        if not item.present:
-            continue
-        if len(item.mass) == 0:
-            right.append(item.own_correct)
-            continue
-        scores = RegionScores(item.mass[None], item.subject[None], item.pair[None])
-        pick = int(scores.combined(subject_weight, pair_weight).argmax())
-        right.append(bool(item.region_correct[pick]) if float(item.mass[pick]) >= min_mass else item.own_correct)
-    return right
+@dataclass(frozen=True)
+class StackedEvidence:
+    """Val sentences' :class:`Evidence`, padded to one width (``valid`` marks real regions), so that each
+    candidate weighting is scored in one pass."""
+
+    mass: Tensor  # (N, R)
+    subject: Tensor
+    pair: Tensor
+    region_correct: Tensor  # (N, R) bool
+    valid: Tensor  # (N, R) bool
+    own_correct: Tensor  # (N,) bool
+    absent_prob: Tensor  # (N,)
+    present: Tensor  # (N,) bool
+
+    @classmethod
+    def of(cls, items: list[Evidence]) -> StackedEvidence:
+        width = max((len(item.mass) for item in items), default=0)
+
+        def padded(name: str) -> Tensor:
+            rows = [F.pad(getattr(item, name).float(), (0, width - len(item.mass))) for item in items]
+            return torch.stack(rows) if rows else torch.zeros(0, width)
+
+        valid = torch.stack([torch.arange(width) < len(item.mass) for item in items]) if items else \
+            torch.zeros(0, width, dtype=torch.bool)
+        return cls(padded("mass"), padded("subject"), padded("pair"), padded("region_correct") > 0, valid,
+                   torch.tensor([item.own_correct for item in items], dtype=torch.bool),
+                   torch.tensor([item.absent_prob for item in items]),
+                   torch.tensor([item.present for item in items], dtype=torch.bool))
+
+    def correct(self, subject_weight: float, pair_weight: float, min_mass: float) -> Tensor:
+        """(N,) whether the box chosen with these weights fits the sentence's subject (False when absent)."""
+        n = len(self.present)
+        if self.mass.shape[1] == 0:
+            return self.own_correct & self.present
+        combined = RegionScores(self.mass, self.subject, self.pair).combined(subject_weight, pair_weight)
+        pick = combined.masked_fill(~self.valid, -1.0).argmax(1)
+        rows = torch.arange(n)
+        trusted = self.valid.any(1) & (self.mass[rows, pick] >= min_mass)
+        return torch.where(trusted, self.region_correct[rows, pick], self.own_correct) & self.present
+
+    def product_found(self, weight: float) -> Tensor:
+        """:func:`found_score` of every sentence."""
+        best = self.subject.masked_fill(~self.valid, 0.0).amax(1) if self.mass.shape[1] else \
+            torch.zeros(len(self.present))
+        return (1 - self.absent_prob).clamp(min=FLOOR) ** (1 - weight) * best.clamp(min=FLOOR) ** weight
 
 
 WEIGHT_GRID = (0.0, 0.2, 0.35, 0.5, 0.6, 0.7)
@@ -212,18 +244,16 @@ def choose_weights(items: list[Evidence], min_mass: float) -> dict[str, float]:
     most 5% of true ones (``choose_threshold``). Returns them with the metrics they give."""
     from hitlgrasp.evaluation.grounding_eval import Outcome, choose_threshold, grounding_metrics
 
+    stacked = StackedEvidence.of(items)
     pairs = [(a, b) for a in WEIGHT_GRID for b in PAIR_GRID if a + b < 1]
-    accuracy = {ab: box_accuracy(items, *ab, min_mass) for ab in pairs}
-    subject_weight, pair_weight = max(pairs, key=lambda ab: (sum(accuracy[ab]), -sum(ab)))
-    right = iter(accuracy[(subject_weight, pair_weight)])
-    correct = [next(right) if item.present else False for item in items]
+    accuracy = {ab: stacked.correct(*ab, min_mass) for ab in pairs}
+    subject_weight, pair_weight = max(pairs, key=lambda ab: (int(accuracy[ab].sum()), -sum(ab)))
+    correct = accuracy[(subject_weight, pair_weight)].tolist()
+    present = stacked.present.tolist()
     best: dict[str, float] = {}
     for weight in FOUND_GRID:
-        outcomes = []
-        for item, ok in zip(items, correct):
-            scores = RegionScores(item.mass[None], item.subject[None], item.pair[None])
-            score = float(found_score(torch.tensor([item.absent_prob]), scores, weight)[0])
-            outcomes.append(Outcome(item.present, score, ok))
+        scores = stacked.product_found(weight).tolist()
+        outcomes = [Outcome(p, score, ok) for p, score, ok in zip(present, scores, correct)]
         threshold = choose_threshold(outcomes)
         m = grounding_metrics(outcomes, threshold)
         value = m["acc@0.5"] + (m["rejected_absent"] if m["n_absent"] else 0.0)
