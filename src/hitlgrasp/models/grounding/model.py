@@ -341,9 +341,7 @@ class GroundingModel(nn.Module):
                 scores[rows] = found_score(probs[rows, -1], evidence, choice.found_weight)
                 if evidence.mass.shape[1] == 0:
                     continue
-                combined = evidence.combined(choice.subject_weight, choice.pair_weight)
-                pick = combined.argmax(1)
-                trusted = evidence.mass[torch.arange(len(rows)), pick] >= choice.min_mass
+                pick, trusted = evidence.choose(choice.subject_weight, choice.pair_weight, choice.min_mass)
                 chosen = regions[image].boxes.to(boxes)[pick]
                 boxes[rows] = torch.where(trusted[:, None], chosen, boxes[rows])
         return [GroundingResult(tuple(box), score, score >= threshold)

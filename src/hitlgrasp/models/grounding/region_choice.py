@@ -115,6 +115,17 @@ class RegionScores:
         return (self.mass.clamp(min=FLOOR) ** rest * self.subject.clamp(min=FLOOR) ** subject_weight
                 * self.pair.clamp(min=FLOOR) ** pair_weight)
 
+    def choose(self, subject_weight: float, pair_weight: float, min_mass: float,
+               valid: Tensor | None = None) -> tuple[Tensor, Tensor]:
+        """Per sentence, the best-scoring region (among the ``valid`` ones, where given; at least one region
+        each) and whether it holds enough of the model's mass to stand; where not, the model's own box does."""
+        combined = self.combined(subject_weight, pair_weight)
+        if valid is not None:
+            combined = combined.masked_fill(~valid, -1.0)
+        pick = combined.argmax(1)
+        trusted = self.mass[torch.arange(len(pick)), pick] >= min_mass
+        return pick, trusted if valid is None else trusted & valid.any(1)
+
 
 def region_scores(anchor_probs: Tensor, anchor_boxes: Tensor, reading: SentenceReading, table: RegionTable,
                   iou: float = 0.5) -> RegionScores:
@@ -217,20 +228,16 @@ class StackedEvidence:
 
     def correct(self, subject_weight: float, pair_weight: float, min_mass: float) -> Tensor:
         """(N,) whether the box chosen with these weights fits the sentence's subject (False when absent)."""
-        n = len(self.present)
         if self.mass.shape[1] == 0:
             return self.own_correct & self.present
-        combined = RegionScores(self.mass, self.subject, self.pair).combined(subject_weight, pair_weight)
-        pick = combined.masked_fill(~self.valid, -1.0).argmax(1)
-        rows = torch.arange(n)
-        trusted = self.valid.any(1) & (self.mass[rows, pick] >= min_mass)
-        return torch.where(trusted, self.region_correct[rows, pick], self.own_correct) & self.present
+        scores = RegionScores(self.mass, self.subject, self.pair)
+        pick, trusted = scores.choose(subject_weight, pair_weight, min_mass, self.valid)
+        fits = self.region_correct[torch.arange(len(pick)), pick]
+        return torch.where(trusted, fits, self.own_correct) & self.present
 
     def product_found(self, weight: float) -> Tensor:
-        """:func:`found_score` of every sentence."""
-        best = self.subject.masked_fill(~self.valid, 0.0).amax(1) if self.mass.shape[1] else \
-            torch.zeros(len(self.present))
-        return (1 - self.absent_prob).clamp(min=FLOOR) ** (1 - weight) * best.clamp(min=FLOOR) ** weight
+        """:func:`found_score` of every sentence (padding has subject score 0, so it changes no maximum)."""
+        return found_score(self.absent_prob, RegionScores(self.mass, self.subject, self.pair), weight)
 
 
 WEIGHT_GRID = (0.0, 0.2, 0.35, 0.5, 0.6, 0.7)
