@@ -1,11 +1,16 @@
 """Time to explain one image: the region detector and the captioner's beam search (issue target: 60 ms).
 
     .venv/bin/python benchmarks/explain_speed.py --data data/sim [--checkpoint CKPT] [--threads 2]
+        [--set beam_size=5 ...]
+
+``--set KEY=VALUE`` (a JSON value) changes one of the captioner's inference settings for the run, to time
+a setting before it is written into the weights' config.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
 import time
 from pathlib import Path
@@ -24,9 +29,13 @@ def main() -> None:
     parser.add_argument("--checkpoint", type=Path, default=DEFAULT_CAPTIONER_WEIGHTS)
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--limit", type=int, default=100)
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     explainer = Explainer.load(args.checkpoint)
+    changes = {key: json.loads(value) for key, value in (item.split("=", 1) for item in args.set)}
+    config = explainer.captioner.config
+    explainer.captioner.config = config.model_validate({**config.model_dump(), **changes})
     records = SceneRecords(args.data, args.split)
     whole, detect = [], []
     for i in range(min(args.limit, len(records))):

@@ -42,6 +42,22 @@ def test_padding_regions_change_nothing_and_every_encoder_layer_is_kept():
     assert torch.allclose(a[-1][0], b[-1][0, :3], atol=1e-5)
 
 
+def test_geometry_attention_ignores_padding_and_reads_how_the_boxes_lie():
+    model = tiny_captioner(geometry_attention=True, class_features=False).eval()
+    regions = torch.rand(3, 12)
+    alone, padding = pad_regions([regions])
+    padded, padded_mask = pad_regions([regions, torch.rand(5, 12)])
+    a, b = model.encode(alone, padding), model.encode(padded, padded_mask)
+    assert torch.allclose(a[-1][0], b[-1][0, :3], atol=1e-5)
+    boxes = model.boxes
+    assert (boxes.start, boxes.stop) == (5, 9)  # 12 values: 5 of features, then the box
+    with torch.no_grad():
+        model.geometry.per_layer[0].bias.zero_()
+        model.geometry.per_layer[0].weight.zero_()
+        flat = model.encode(alone, padding)[0]
+    assert not torch.allclose(a[0], flat, atol=1e-4)
+
+
 def test_decoding_with_projected_memory_and_step_by_step_gives_the_same_logits():
     model = tiny_captioner().eval()
     regions, padding = pad_regions([torch.randn(4, 12), torch.randn(2, 12)])

@@ -1,7 +1,9 @@
+import pytest
 import torch
 
-from hitlgrasp.models.captioner.model import Caption
-from hitlgrasp.models.captioner.region_check import borne_out, choose
+from hitlgrasp.models.captioner.config import CaptionerConfig
+from hitlgrasp.models.captioner.model import Caption, Captioner, caption_vocabulary
+from hitlgrasp.models.captioner.region_check import borne_out, choose, detected_words, explain_batch, support
 from hitlgrasp.models.region_detector.model import Regions
 from hitlgrasp.structures.scene import CLASSES
 
@@ -38,3 +40,26 @@ def test_the_most_probable_beam_that_the_regions_bear_out_is_said():
     assert choose(beams, SCENE, 0.3) is beams[1]
     unsupported = [Caption("tape on cup", -0.2), Caption("pen on cup", -0.4)]
     assert choose(unsupported, SCENE, 0.3) is unsupported[0]
+
+
+def test_support_is_the_best_pair_of_detection_scores_and_its_weight_trades_it_against_probability():
+    assert support("apple on the left of cup", SCENE, 0.3) == pytest.approx(0.9 * 0.8)
+    assert support("apple on the right of cup", SCENE, 0.3) == 0.0
+    beams = [Caption("cup on notebook", -0.5), Caption("apple on the left of cup", -0.7)]  # 0.56 vs 0.72
+    assert choose(beams, SCENE, 0.3) is beams[0]
+    assert choose(beams, SCENE, 0.3, support_weight=1.0) is beams[1]  # -0.5 + log 0.56 < -0.7 + log 0.72
+
+
+def test_only_detected_classes_may_be_named_and_the_search_keeps_to_them():
+    vocabulary = tuple(caption_vocabulary(["apple on cup", "mobile phone left of notebook", "banana under cup"]))
+    allowed = dict(zip(vocabulary, detected_words(vocabulary, SCENE, 0.3).tolist()))
+    assert allowed["apple"] and allowed["cup"] and allowed["notebook"] and allowed["on"] and allowed["<eos>"]
+    assert not allowed["banana"] and not allowed["mobile"] and not allowed["phone"]  # banana below 0.3, no phone
+    assert all(detected_words(vocabulary, regions(), 0.3))  # nothing detected: nothing to hold the search to
+    torch.manual_seed(0)
+    config = CaptionerConfig(vocabulary=vocabulary, input_dim=12, class_features=False, d_model=16, layers=1,
+                             heads=2, memory_slots=2, feedforward=16, max_words=6, beam_size=4,
+                             detected_classes_only=True, region_check=False)
+    model = Captioner(config).eval()
+    for caption in explain_batch(model, [torch.rand(3, 12)] * 4, [SCENE] * 4):
+        assert not {"banana", "mobile", "phone"} & set(caption.text.split())

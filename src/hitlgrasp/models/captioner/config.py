@@ -22,6 +22,9 @@ class CaptionerConfig(Section):
     input_dim: Annotated[int, Field(ge=0)] = 0  # of one region's input vector; filled in at training
     # besides the paper's region and box features, each region's detected class (one-hot times its score)
     class_features: bool = True
+    # bias the encoder's attention by how each pair of boxes lies (model.py GeometryBias); off in files
+    # trained before it existed
+    geometry_attention: bool = False
     d_model: Count = 256
     layers: Count = 3
     heads: Count = 8
@@ -34,6 +37,11 @@ class CaptionerConfig(Section):
     # scored at least region_min_score; off: the most probable beam
     region_check: bool = True
     region_min_score: Unit = 0.3
+    # of the beams borne out, the highest log-probability + support_weight * log(the two named regions'
+    # detection scores); 0: the most probable
+    support_weight: Annotated[float, Field(ge=0)] = 0.0
+    # beam search names only classes of regions scored at least region_min_score (region_check.py)
+    detected_classes_only: bool = False
     vocabulary: tuple[str, ...] = ()  # words of the training targets, built at training
 
 

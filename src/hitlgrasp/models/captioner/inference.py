@@ -15,8 +15,8 @@ from PIL import Image
 from torch import Tensor
 
 from hitlgrasp.data.transforms import image_tensor
-from hitlgrasp.models.captioner.model import Caption, Captioner, pad_regions
-from hitlgrasp.models.captioner.region_check import choose
+from hitlgrasp.models.captioner.model import Caption, Captioner
+from hitlgrasp.models.captioner.region_check import explain_batch
 from hitlgrasp.models.region_detector.cache import load_matching_detector
 from hitlgrasp.models.region_detector.inputs import region_inputs
 from hitlgrasp.models.region_detector.model import RegionDetector, Regions
@@ -65,9 +65,8 @@ class Explainer:
     def caption(self, regions: Regions) -> Caption:
         c = self.detector.config
         m = self.captioner.config
-        inputs, padding = pad_regions([region_inputs(regions, c.width, c.height, m.class_features)])
-        beams = self.captioner.beam_candidates(self.captioner.encode(inputs, padding), padding)[0]
-        return choose(beams, regions, m.region_min_score) if m.region_check else beams[0]
+        return explain_batch(self.captioner, [region_inputs(regions, c.width, c.height, m.class_features)],
+                             [regions])[0]
 
     def explain(self, image: Image.Image) -> Explanation:
         regions = self.regions(image)

@@ -16,7 +16,9 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 from hitlgrasp.language.words import PAD, UNKNOWN, words
+from hitlgrasp.models.box_geometry import PAIR_GEOMETRY, relative_geometry
 from hitlgrasp.models.captioner.config import CaptionerConfig
+from hitlgrasp.models.region_detector.inputs import box_columns
 
 BOS, EOS = "<bos>", "<eos>"
 SPECIAL = (PAD, UNKNOWN, BOS, EOS)
@@ -60,15 +62,39 @@ class MemoryAttention(nn.Module):
         self.memory_values = nn.Parameter(torch.randn(1, slots, d) / math.sqrt(slots)) if slots else None
         self.norm, self.dropout = nn.LayerNorm(d), nn.Dropout(dropout)
 
-    def forward(self, x: Tensor, padding: Tensor) -> Tensor:
+    def forward(self, x: Tensor, padding: Tensor, bias: Tensor | None = None) -> Tensor:
+        """``bias``: (B, heads, R, R) added to the region-to-region attention logits (the memory slots get
+        none), or None."""
         keys, values, mask = x, x, padding
-        if self.memory_keys is not None:
-            b = len(x)
+        b, slots = len(x), 0 if self.memory_keys is None else self.memory_keys.shape[1]
+        if slots:
             keys = torch.cat([x, self.memory_keys.expand(b, -1, -1)], 1)
             values = torch.cat([x, self.memory_values.expand(b, -1, -1)], 1)
-            mask = torch.cat([padding, padding.new_zeros(b, self.memory_keys.shape[1])], 1)
-        attended, _ = self.attention(x, keys, values, key_padding_mask=mask, need_weights=False)
+            mask = torch.cat([padding, padding.new_zeros(b, slots)], 1)
+        attn_mask = None
+        if bias is not None:  # one float mask: the bias, nothing for the slots, -inf for padded regions
+            logits = F.pad(bias, (0, slots)).masked_fill(mask[:, None, None, :], float("-inf"))
+            attn_mask, mask = logits.flatten(0, 1), None
+        attended, _ = self.attention(x, keys, values, key_padding_mask=mask, attn_mask=attn_mask,
+                                     need_weights=False)
         return self.norm(x + self.dropout(attended))
+
+
+class GeometryBias(nn.Module):
+    """Per layer and head, an attention bias from how each region's box lies relative to each other's
+    (after the object relation transformer, Herdade et al. 2019, with signed offsets so that left and right
+    differ): region i attends to region j more or less by where j is, not only by what both look like."""
+
+    def __init__(self, heads: int, layers: int, hidden: int = 32):
+        super().__init__()
+        self.embed = nn.Sequential(nn.Linear(PAIR_GEOMETRY, hidden), nn.ReLU(inplace=True))
+        self.per_layer = nn.ModuleList(nn.Linear(hidden, heads) for _ in range(layers))
+
+    def forward(self, boxes: Tensor) -> list[Tensor]:
+        """(B, R, 4) boxes (fractions of the image) -> one (B, heads, R, R) bias per encoder layer."""
+        geometry = relative_geometry(boxes[:, :, None, :], boxes[:, None, :, :])
+        embedded = self.embed(geometry.clamp(-10, 10))
+        return [layer(embedded).permute(0, 3, 1, 2) for layer in self.per_layer]
 
 
 class EncoderLayer(nn.Module):
@@ -78,8 +104,8 @@ class EncoderLayer(nn.Module):
         self.attention = MemoryAttention(c.d_model, c.heads, c.memory_slots, c.dropout)
         self.feedforward = FeedForward(c.d_model, c.feedforward, c.dropout)
 
-    def forward(self, x: Tensor, padding: Tensor) -> Tensor:
-        return self.feedforward(self.attention(x, padding))
+    def forward(self, x: Tensor, padding: Tensor, bias: Tensor | None = None) -> Tensor:
+        return self.feedforward(self.attention(x, padding, bias))
 
 
 class MeshedDecoderLayer(nn.Module):
@@ -174,6 +200,8 @@ class Captioner(nn.Module):
         self.project = nn.Sequential(nn.Linear(c.input_dim, c.d_model), nn.ReLU(inplace=True), nn.Dropout(c.dropout),
                                      nn.LayerNorm(c.d_model))
         self.encoder = nn.ModuleList(EncoderLayer(c) for _ in range(c.layers))
+        self.geometry = GeometryBias(c.heads, c.layers) if c.geometry_attention else None
+        self.boxes = box_columns(c.input_dim, c.class_features) if c.geometry_attention else None
         self.embed = nn.Embedding(len(c.vocabulary), c.d_model, padding_idx=PAD_ID)
         self.register_buffer("position", positions(c.max_words + 2, c.d_model), persistent=False)
         self.decoder = nn.ModuleList(MeshedDecoderLayer(c) for _ in range(c.layers))
@@ -183,9 +211,10 @@ class Captioner(nn.Module):
     def encode(self, regions: Tensor, padding: Tensor) -> list[Tensor]:
         """Every encoder layer's output for (B, R, input_dim) regions; ``padding`` (B, R) is True where none."""
         x = self.project(regions)
+        biases = self.geometry(regions[..., self.boxes]) if self.geometry is not None else [None] * len(self.encoder)
         outputs = []
-        for layer in self.encoder:
-            x = layer(x, padding)
+        for layer, bias in zip(self.encoder, biases):
+            x = layer(x, padding, bias)
             outputs.append(x)
         return outputs
 
@@ -283,13 +312,15 @@ class Captioner(nn.Module):
         return [beams[0] for beams in self.beam_candidates(encoded, region_padding, beam_size)]
 
     @torch.no_grad()
-    def beam_candidates(self, encoded: list[Tensor], region_padding: Tensor, beam_size: int | None = None
-                        ) -> list[list[Caption]]:
-        """Every final beam per image, most probable first, each with its log-probability."""
+    def beam_candidates(self, encoded: list[Tensor], region_padding: Tensor, beam_size: int | None = None,
+                        allowed: Tensor | None = None) -> list[list[Caption]]:
+        """Every final beam per image, most probable first, each with its log-probability; ``allowed``
+        (B, vocabulary), when given, is False for the words an image's sentences may not use."""
         k = beam_size or self.config.beam_size
         b, vocab = len(region_padding), len(self.config.vocabulary)
         encoded = [e.repeat_interleave(k, 0) for e in encoded]
         padding = region_padding.repeat_interleave(k, 0)
+        banned = None if allowed is None else ~allowed.repeat_interleave(k, 0)
         memory = self.project_memory(encoded)
         caches: list = [None] * len(self.decoder)
         tokens = torch.full((b * k, 1), BOS_ID, dtype=torch.long)
@@ -300,6 +331,8 @@ class Captioner(nn.Module):
             logits, caches = self.step_logits(tokens[:, -1], position, caches, encoded, padding, memory)
             step = F.log_softmax(logits, -1)
             step[:, PAD_ID] = step[:, BOS_ID] = float("-inf")
+            if banned is not None:
+                step = step.masked_fill(banned, float("-inf"))
             finished = torch.full_like(step, float("-inf"))
             finished[:, PAD_ID] = 0.0  # a finished beam only pads, at no cost
             step = torch.where(done[:, None], finished, step)

@@ -7,16 +7,22 @@ can hold between detected regions of the two classes it names (scored at least `
 left and right, box centres as the scene graph's relation defines them; for on and under, boxes that
 overlap (a box cannot tell which of two overlapping objects is on top). When no beam can, the most
 probable one. This is constrained decoding after the fact (cf. Anderson et al. 2017, constrained beam
-search); ``model.region_check`` turns it off.
+search); ``model.region_check`` turns it off. ``model.detected_classes_only`` constrains the search itself:
+its sentences name only classes the detector found, so that no beam is spent on an object the robot did
+not see.
 """
 
 from __future__ import annotations
 
+import math
+
+import torch
 from torch import Tensor
 from torchvision.ops import box_iou
 
 from hitlgrasp.language.checker import DescriptionError, parse_description
-from hitlgrasp.models.captioner.model import Caption
+from hitlgrasp.language.words import words
+from hitlgrasp.models.captioner.model import Caption, Captioner, pad_regions
 from hitlgrasp.models.region_detector.model import Regions
 from hitlgrasp.structures.scene import CLASSES
 
@@ -32,23 +38,72 @@ def _holds(relation: str, subject: Tensor, obj: Tensor) -> bool:
     return bool(overlap_x > 0 and overlap_y > 0)
 
 
-def borne_out(text: str, regions: Regions, min_score: float) -> bool:
-    """Whether the sentence's relation can hold between two detected regions of the classes it names."""
+def support(text: str, regions: Regions, min_score: float) -> float:
+    """How strongly the detected regions bear the sentence out: the best product of the two detection
+    scores over pairs of regions (each scored at least ``min_score``, not one object) of the classes it
+    names between which its relation can hold; 0 when there is none or the sentence is unreadable."""
     try:
         parsed = parse_description(text)
     except DescriptionError:
-        return False
+        return 0.0
     keep = regions.scores >= min_score
-    boxes, names = regions.boxes[keep].float(), [CLASSES[i] for i in regions.labels[keep].tolist()]
+    boxes, scores = regions.boxes[keep].float(), regions.scores[keep].float()
+    names = [CLASSES[i] for i in regions.labels[keep].tolist()]
     subjects = [i for i, name in enumerate(names) if name == parsed.subject]
     objects = [i for i, name in enumerate(names) if name == parsed.object]
     if not subjects or not objects:
-        return False
+        return 0.0
     overlap = box_iou(boxes, boxes)
-    return any(_holds(parsed.relation, boxes[s], boxes[o]) for s in subjects for o in objects
-               if s != o and overlap[s, o] <= SAME_OBJECT_IOU)
+    return max((float(scores[s] * scores[o]) for s in subjects for o in objects
+                if s != o and overlap[s, o] <= SAME_OBJECT_IOU and _holds(parsed.relation, boxes[s], boxes[o])),
+               default=0.0)
 
 
-def choose(beams: list[Caption], regions: Regions, min_score: float) -> Caption:
-    """The most probable beam that the regions bear out, else the most probable beam."""
-    return next((beam for beam in beams if borne_out(beam.text, regions, min_score)), beams[0])
+def borne_out(text: str, regions: Regions, min_score: float) -> bool:
+    """Whether the sentence's relation can hold between two detected regions of the classes it names."""
+    return support(text, regions, min_score) > 0
+
+
+def choose(beams: list[Caption], regions: Regions, min_score: float, support_weight: float = 0.0) -> Caption:
+    """Of the beams that the regions bear out, the one with the highest log-probability plus
+    ``support_weight`` times the log of its :func:`support` (0: the most probable); when none is, the most
+    probable beam."""
+    best, best_value = beams[0], float("-inf")
+    for beam in beams:
+        backing = support(beam.text, regions, min_score)
+        if backing > 0:
+            value = beam.log_probability + support_weight * math.log(backing)
+            if value > best_value:
+                best, best_value = beam, value
+    return best
+
+
+def detected_words(vocabulary: tuple[str, ...], regions: Regions, min_score: float) -> Tensor:
+    """(vocabulary,) False for the words of every class name that no region scored at least ``min_score``
+    holds, unless a found class's name has them too (True everywhere when no region is found: then there is
+    nothing to hold the sentence to)."""
+    allowed = torch.ones(len(vocabulary), dtype=torch.bool)
+    found = {CLASSES[i] for i in regions.labels[regions.scores >= min_score].tolist()}
+    if not found:
+        return allowed
+    kept = {w for name in found for w in words(name)}
+    banned = {w for name in set(CLASSES) - found for w in words(name)} - kept
+    for i, word in enumerate(vocabulary):
+        allowed[i] = word not in banned
+    return allowed
+
+
+def explain_batch(model: Captioner, inputs: list[Tensor], detected: list[Regions | None]) -> list[Caption]:
+    """Each image's explanation from its (N_i, input_dim) region inputs: beam search (naming only detected
+    classes when the model says so), then the beam ``choose`` picks; an image without ``detected``
+    regions gets its most probable beam."""
+    c = model.config
+    regions, padding = pad_regions(inputs)
+    allowed = None
+    if c.detected_classes_only:
+        everything = torch.ones(len(c.vocabulary), dtype=torch.bool)
+        allowed = torch.stack([everything if d is None else detected_words(c.vocabulary, d, c.region_min_score)
+                               for d in detected])
+    beams = model.beam_candidates(model.encode(regions, padding), padding, allowed=allowed)
+    return [choose(b, d, c.region_min_score, c.support_weight) if c.region_check and d is not None else b[0]
+            for b, d in zip(beams, detected)]

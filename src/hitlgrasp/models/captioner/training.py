@@ -13,21 +13,17 @@ from hitlgrasp.engine.trainer import TrainingTask
 from hitlgrasp.evaluation.caption_eval import caption_metrics, judge
 from hitlgrasp.models.captioner.config import CaptionerRunConfig
 from hitlgrasp.models.captioner.model import Caption, Captioner, pad_regions
-from hitlgrasp.models.captioner.region_check import choose
+from hitlgrasp.models.captioner.region_check import explain_batch
 from hitlgrasp.models.captioner.reward import CorpusCiderD, subject_is_free, weighted_rewards
 from hitlgrasp.models.captioner.samples import CaptionSample
 
 
 def explain_samples(model: Captioner, samples: list[CaptionSample], batch_size: int = 16) -> Iterator[Caption]:
-    """The explanation of each sample, in order: of the final beams, the one ``region_check`` chooses."""
+    """The explanation of each sample, in order (``region_check.explain_batch``)."""
     model.eval()
-    c = model.config
     for start in range(0, len(samples), batch_size):
         batch = samples[start:start + batch_size]
-        regions, padding = pad_regions([s.regions for s in batch])
-        for sample, beams in zip(batch, model.beam_candidates(model.encode(regions, padding), padding)):
-            checked = c.region_check and sample.detected is not None
-            yield choose(beams, sample.detected, c.region_min_score) if checked else beams[0]
+        yield from explain_batch(model, [s.regions for s in batch], [s.detected for s in batch])
 
 
 class CaptionerTask(TrainingTask):

@@ -19,6 +19,14 @@ def input_size(feature_dim: int, class_features: bool) -> int:
     return feature_dim + BOX_FEATURES + (len(CLASSES) if class_features else 0)
 
 
+def box_columns(input_dim: int, class_features: bool) -> slice:
+    """Where a region input vector of ``input_dim`` holds its box's x1, y1, x2, y2 (fractions of the image)."""
+    start = input_dim - BOX_FEATURES - (len(CLASSES) if class_features else 0)
+    if start < 0:
+        raise ValueError(f"a region input of {input_dim} values has no room for its box and class features")
+    return slice(start, start + 4)
+
+
 def region_inputs(regions: Regions, width: int, height: int, class_features: bool) -> Tensor:
     """(N, input_size) float tensor: feature, box geometry in [0, 1] of a ``width`` x ``height`` image, class."""
     boxes = regions.boxes.float() / torch.tensor([width, height, width, height], dtype=torch.float32)

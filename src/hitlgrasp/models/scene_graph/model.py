@@ -23,9 +23,8 @@ with warnings.catch_warnings():  # torch-geometric 2.8 scripts a helper at impor
     warnings.simplefilter("ignore", FutureWarning)
     from torch_geometric.nn import RGCNConv
 
+from hitlgrasp.models.box_geometry import PAIR_GEOMETRY, relative_geometry
 from hitlgrasp.models.scene_graph.config import PREDICATES, SceneGraphConfig
-
-PAIR_GEOMETRY = 9
 
 
 @dataclass
@@ -44,19 +43,8 @@ def all_pairs(count: int) -> tuple[Tensor, Tensor]:
 
 
 def pair_geometry(boxes: Tensor, subjects: Tensor, objects: Tensor) -> Tensor:
-    """(P, 9): the object's centre offset and size ratio relative to the subject, their overlap, and
-    both centres' heights in the image."""
-    s, o = boxes[subjects], boxes[objects]
-    sw, sh = (s[:, 2] - s[:, 0]).clamp(min=1e-3), (s[:, 3] - s[:, 1]).clamp(min=1e-3)
-    ow, oh = (o[:, 2] - o[:, 0]).clamp(min=1e-3), (o[:, 3] - o[:, 1]).clamp(min=1e-3)
-    dx = ((o[:, 0] + o[:, 2]) - (s[:, 0] + s[:, 2])) / 2 / sw
-    dy = ((o[:, 1] + o[:, 3]) - (s[:, 1] + s[:, 3])) / 2 / sh
-    iw = (torch.minimum(s[:, 2], o[:, 2]) - torch.maximum(s[:, 0], o[:, 0])).clamp(min=0)
-    ih = (torch.minimum(s[:, 3], o[:, 3]) - torch.maximum(s[:, 1], o[:, 1])).clamp(min=0)
-    inter = iw * ih
-    union = sw * sh + ow * oh - inter
-    return torch.stack([dx, dy, torch.log(ow / sw), torch.log(oh / sh), inter / union, inter / (sw * sh),
-                        inter / (ow * oh), (s[:, 1] + s[:, 3]) / 2, (o[:, 1] + o[:, 3]) / 2], 1)
+    """(P, 9): how each pair's object lies relative to its subject (:func:`relative_geometry`)."""
+    return relative_geometry(boxes[subjects], boxes[objects])
 
 
 class SceneGraphModel(nn.Module):
