@@ -124,3 +124,17 @@ def test_export_refuses_a_missing_folder(tmp_path: Path):
     result = run("export", DEFAULT_GRASP_WEIGHTS["oracle"], "--out", tmp_path / "missing" / "x")
     assert result.exit_code == 1 and "does not exist" in result.output
     assert not (tmp_path / "missing").exists()
+
+
+def test_export_changes_a_setting_only_while_the_weights_still_load(tmp_path: Path):
+    from hitlgrasp.registry import load
+
+    source = Path("weights/scene_graph")
+    out = tmp_path / "graph"
+    assert run("export", source, "--out", out, "--set", "model.edge_threshold=0.4").exit_code == 0
+    assert load(out).config.model.edge_threshold == 0.4
+    assert load(out).config.model.hidden == load(source).config.model.hidden
+    result = run("export", source, "--out", out, "--set", "model.hidden=16", "--force")
+    assert result.exit_code == 1 and "does not fit" in result.output
+    assert load(out).config.model.edge_threshold == 0.4  # the earlier export is still there, untouched
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["graph.json", "graph.safetensors"]

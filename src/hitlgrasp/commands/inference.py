@@ -14,19 +14,40 @@ from hitlgrasp.commands.common import ensure_writable_file, fail
 @click.option("--out", required=True, type=click.Path(dir_okay=False, path_type=Path),
               help="Stem of the exported files (OUT.safetensors, OUT.json).")
 @click.option("--full-precision", is_flag=True, help="Keep 32-bit floats (default: half precision).")
+@click.option("--set", "overrides", multiple=True, metavar="SECTION.KEY=VALUE",
+              help="Change a setting in the exported config, e.g. --set model.beam_size=8 (an inference setting "
+                   "chosen on val; the exported file must still load). Repeatable.")
 @click.option("--force", is_flag=True, help="Overwrite OUT when it exists.")
-def export_command(checkpoint: Path, out: Path, full_precision: bool, force: bool) -> None:
+def export_command(checkpoint: Path, out: Path, full_precision: bool, overrides: tuple[str, ...],
+                   force: bool) -> None:
     """Write a checkpoint's weights for shipping: no optimizer or RNG state, half precision by default."""
+    from hitlgrasp.config import ConfigError, load_run_config
     from hitlgrasp.engine.checkpoint import CheckpointError, export_weights, paths
-    from hitlgrasp.registry import checkpoint_config
+    from hitlgrasp.registry import checkpoint_config, load
 
     try:
-        _, _, stem = checkpoint_config(checkpoint)  # a checkpoint of a registered task, with a usable config
+        _, config, stem = checkpoint_config(checkpoint)  # a checkpoint of a registered task, with a usable config
+        if overrides:
+            config = load_run_config(type(config), base=config.model_dump(mode="json"), overrides=overrides)
         if any(p.exists() for p in paths(out)) and not force:
             fail(f"{out} exists; pass --force to overwrite it")
         for target in paths(out):
             ensure_writable_file(target)
-        written = export_weights(stem, out, half=not full_precision)
+        draft = out.with_name(f".{out.name}.draft")  # checked before it replaces anything
+        export_weights(stem, draft, half=not full_precision,
+                       config=config.model_dump(mode="json") if overrides else None)
+        try:
+            if overrides:
+                load(draft)  # a changed setting that no longer fits the weights is refused here
+        except (CheckpointError, ValueError) as err:
+            for path in paths(draft):
+                path.unlink(missing_ok=True)
+            raise CheckpointError(f"with {' '.join(overrides)}: {err}") from None
+        for source, target in zip(paths(draft), paths(out)):
+            source.replace(target)
+        written = paths(out)[0]
+    except ConfigError as err:
+        fail(str(err))
     except CheckpointError as err:
         fail(str(err))
     click.echo(f"wrote {written} ({written.stat().st_size / 1e6:.1f} MB) and {paths(out)[1]}")

@@ -118,9 +118,10 @@ def load_checkpoint(stem: Path, model: nn.Module, optimizer: torch.optim.Optimiz
     return info
 
 
-def export_weights(stem: Path, out: Path, half: bool = True) -> Path:
+def export_weights(stem: Path, out: Path, half: bool = True, config: dict | None = None) -> Path:
     """A checkpoint's weights and JSON for shipping: no optimizer, RNG or weight-average state, and floating
-    point tensors in half precision when ``half`` (loading casts them back to the model's own precision)."""
+    point tensors in half precision when ``half`` (loading casts them back to the model's own precision);
+    ``config``, when given, replaces the run config it records."""
     weights, _ = paths(stem)
     try:
         tensors = load_file(str(weights))
@@ -129,6 +130,8 @@ def export_weights(stem: Path, out: Path, half: bool = True) -> Path:
     kept = {k: (v.half() if half and v.is_floating_point() else v).contiguous()
             for k, v in tensors.items() if k.startswith("model.")}
     info = {k: v for k, v in read_info(stem).items() if k != "optimizer"}
+    if config is not None:
+        info["config"] = config
     out_weights, out_meta = paths(out)
     atomic_write(out_weights, lambda tmp: save_file(kept, str(tmp)))
     atomic_write_text(out_meta, json.dumps(info | {"half_precision": half}, indent=1))

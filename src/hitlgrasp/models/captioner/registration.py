@@ -70,7 +70,7 @@ def evaluate(model: Any, config: CaptionerRunConfig, request: EvalRequest) -> Ev
     predictions = request.options.get("predictions")
     ensure_writable_file(predictions)
     if request.options.get("top_beam"):
-        model.config = model.config.model_copy(update={"region_check": False})
+        model.config = model.config.model_copy(update={"region_check": False, "detected_classes_only": False})
     m = config.model
     detector, sha = load_matching_detector(m.detector, m.detector_sha256)
     samples = caption_samples(request.data, request.split, detector, sha, m.class_features, request.limit,
@@ -94,7 +94,8 @@ def eval_options() -> list[Any]:
     return [click.Option(["--predictions"], type=click.Path(dir_okay=False, path_type=Path),
                          help='Write each image\'s explanation as JSON lines {"image_id", "text", "score"}.'),
             click.Option(["--top-beam"], is_flag=True,
-                         help="Say the most probable beam, without checking it against the detected regions.")]
+                         help="Say the most probable beam of the unconstrained search, without checking it "
+                              "against the detected regions.")]
 
 
 SPEC = register(TaskSpec(
