@@ -99,8 +99,9 @@ class Planner:
         tables = None
         if self.parts.grounding_reads_regions(encoder):
             c = self.parts.explainer().detector.config
+            every_class = model.config.region_choice.every_class
             tables = [scene.memo(("region-table", encoder), lambda: RegionTable.from_regions(
-                scene.regions(), model.config.width / c.width, model.config.height / c.height))]
+                scene.regions(), model.config.width / c.width, model.config.height / c.height, every_class))]
         threshold = grounding_threshold(loaded.config, tables is not None)
         result = model.ground_features(scene.grounding_features(encoder), torch.tensor([0]), [text], threshold,
                                        tables)[0]

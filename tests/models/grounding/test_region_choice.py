@@ -46,6 +46,20 @@ def test_a_box_offered_as_several_classes_is_one_row_with_each_class_score():
     assert empty.boxes.shape == (0, 4) and empty.classes.shape == (0, len(CLASSES))
 
 
+def test_every_class_rows_hold_the_detectors_score_of_each_box_for_each_class():
+    boxes = torch.tensor([[10.0, 10, 30, 30], [10, 10, 30, 30], [50, 50, 70, 80]])
+    every = torch.full((3, len(CLASSES)), 0.01)
+    every[:2, BOX], every[:2, CUP], every[:2, PEN] = 0.6, 0.3, 0.2  # the first box, offered as box and cup
+    every[2, PEN] = 0.9
+    regions = Regions(boxes, torch.tensor([BOX, CUP, PEN]), torch.tensor([0.6, 0.3, 0.9]), torch.zeros(3, 4), every)
+    plain, full = RegionTable.from_regions(regions), RegionTable.from_regions(regions, every_class=True)
+    first = int((full.boxes[:, 0] == 10).nonzero())
+    assert plain.classes[first, PEN] == 0 and full.classes[first, PEN] == pytest.approx(0.2)
+    assert full.classes[first, BOX] == pytest.approx(0.6) and full.classes[1 - first, CUP] == pytest.approx(0.01)
+    assert torch.equal(RegionTable.from_regions(Regions(*list(vars(regions).values())[:4]), every_class=True).classes,
+                       plain.classes)  # a detector without class scores: the classes it offered
+
+
 def test_relations_read_left_and_right_by_centres_and_on_under_by_overlap():
     boxes = torch.tensor([[0.0, 0, 10, 10], [5, 5, 20, 20], [40, 0, 50, 10], [0, 0, 10, 10.5]])
     fits = relation_fits(boxes)

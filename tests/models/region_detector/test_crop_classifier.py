@@ -11,6 +11,7 @@ from hitlgrasp.cli import main
 from hitlgrasp.models.region_detector.config import CropClassifierConfig, RegionDetectorConfig
 from hitlgrasp.models.region_detector.crop_classifier import CropClassifier, size_features, square_boxes, training_boxes
 from hitlgrasp.models.region_detector.model import RegionDetector
+from hitlgrasp.structures.scene import CLASSES
 from tiny import SAMPLE_SIM
 from tiny import TINY_REGION_DETECTOR as TINY
 
@@ -62,6 +63,9 @@ def test_the_crop_classifier_names_every_detection_and_duplicates_merge():
     overlap = box_iou(regions.boxes, regions.boxes) - torch.eye(len(regions.boxes))
     assert (overlap <= model.config.nms_threshold + 1e-6).all()
     assert (regions.scores[:-1] >= regions.scores[1:]).all()
+    assert regions.class_scores.shape == (len(regions.boxes), len(CLASSES))
+    assert torch.allclose(regions.class_scores[torch.arange(len(regions.boxes)), regions.labels], regions.scores)
+    assert (regions.class_scores.argmax(1) == 5).all()
 
 
 def _write_config(path: Path, model: dict, train: dict) -> Path:

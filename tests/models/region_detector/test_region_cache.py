@@ -41,3 +41,21 @@ def test_regions_are_detected_once_then_read_from_the_cache(tmp_path):
     image.write_bytes(b"xy")  # the image changed: detect again
     cached_regions(Counting(), "abc", [image], lambda idx: torch.zeros(len(idx), 3, 4, 4), progress=False)
     assert Counting.calls == 2
+
+
+def test_the_cache_keeps_every_class_score_of_a_region(tmp_path):
+    image = tmp_path / "a.jpg"
+    image.write_bytes(b"x")
+    scores = torch.tensor([[0.1, 0.7, 0.2]])
+
+    class Scoring:
+        def eval(self):
+            return self
+
+        def detect(self, images):
+            return [Regions(torch.zeros(1, 4), torch.ones(1, dtype=torch.long), torch.tensor([0.7]), torch.ones(1, 3),
+                            scores)]
+
+    for _ in range(2):  # detected, then read back
+        found = cached_regions(Scoring(), "abc", [image], lambda idx: torch.zeros(len(idx), 3, 4, 4), progress=False)
+        assert torch.allclose(found[0].class_scores, scores, atol=1e-3)

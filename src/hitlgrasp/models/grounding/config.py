@@ -27,6 +27,9 @@ class RegionChoiceConfig(Section):
     found_weight: Annotated[float, Field(ge=0, le=1)] = 0.3  # of the best region's subject score in "found"
     threshold: Annotated[float, Field(ge=0, le=1)] = 0.5  # "not found" below this found score
     min_mass: Annotated[float, Field(ge=0, le=1)] = 1e-3  # below this, the model's own box stands
+    # each region's score for every class (the crop classifier's reading), not only for the classes the
+    # detector offered it as (region_choice.RegionTable.from_regions)
+    every_class: bool = False
 
 
 class GroundingConfig(Section):

@@ -23,7 +23,7 @@ def region_reader(config: Any, use_regions: bool = True) -> Any:
     from hitlgrasp.models.grounding.region_choice import RegionReader
 
     choice = config.model.region_choice
-    return RegionReader.load(choice.detector, choice.detector_sha256) if use_regions and choice else None
+    return RegionReader.load(choice) if use_regions and choice else None
 
 
 def ground_image(model: Any, image: Image.Image, text: str, threshold: float, reader: Any = None) -> dict[str, Any]:

@@ -27,6 +27,7 @@ from torch import Tensor, nn
 from torchvision.ops import box_iou
 
 from hitlgrasp.data.scene_graph import RELATIONS
+from hitlgrasp.models.grounding.config import RegionChoiceConfig
 from hitlgrasp.models.region_detector.model import Regions
 from hitlgrasp.structures.scene import CLASSES
 
@@ -44,13 +45,19 @@ class RegionTable:
     classes: Tensor
 
     @classmethod
-    def from_regions(cls, regions: Regions, scale_x: float = 1.0, scale_y: float = 1.0) -> RegionTable:
-        """The detector offers one box as several classes (its crop classifier's, its box head's): one row."""
+    def from_regions(cls, regions: Regions, scale_x: float = 1.0, scale_y: float = 1.0,
+                     every_class: bool = False) -> RegionTable:
+        """The detector offers one box as several classes (its crop classifier's, its box head's): one row.
+        With ``every_class`` (and a detector that gives ``class_scores``), each row holds the detector's
+        score of that box for every class, so that a box it named wrongly can still be the subject."""
         if len(regions.boxes) == 0:
             return cls(torch.zeros(0, 4), torch.zeros(0, len(CLASSES)))
         boxes = regions.boxes.float()
         unique, row = torch.unique(boxes, dim=0, return_inverse=True)
         classes = torch.zeros(len(unique), len(CLASSES))
+        if every_class and regions.class_scores is not None:
+            index = row[:, None].expand(-1, len(CLASSES))
+            classes.scatter_reduce_(0, index, regions.class_scores.float(), reduce="amax")
         scores = regions.scores.float()
         flat = row * len(CLASSES) + regions.labels.long()
         classes.view(-1).scatter_reduce_(0, flat, scores, reduce="amax")
@@ -153,17 +160,17 @@ def found_score(absent_prob: Tensor, scores: RegionScores, weight: float) -> Ten
 
 class RegionReader:
     """The region detector that a region choice reads: an image at the grounding model's input size to its
-    region table."""
+    region table (``every_class``: :meth:`RegionTable.from_regions`)."""
 
-    def __init__(self, detector: nn.Module):
-        self.detector = detector.eval()
+    def __init__(self, detector: nn.Module, every_class: bool = False):
+        self.detector, self.every_class = detector.eval(), every_class
 
     @classmethod
-    def load(cls, detector: str, detector_sha256: str) -> RegionReader:
-        """The named detector; ValueError when it is not the one the choice was made with."""
+    def load(cls, choice: RegionChoiceConfig) -> RegionReader:
+        """The choice's detector; ValueError when it is not the one the choice was made with."""
         from hitlgrasp.models.region_detector.cache import load_matching_detector
 
-        return cls(load_matching_detector(detector, detector_sha256)[0])
+        return cls(load_matching_detector(choice.detector, choice.detector_sha256)[0], choice.every_class)
 
     @torch.no_grad()
     def table(self, image: Tensor) -> RegionTable:
@@ -173,7 +180,7 @@ class RegionReader:
         if (height, width) != (c.height, c.width):
             image = F.interpolate(image[None], (c.height, c.width), mode="bilinear", align_corners=False)[0]
         regions = self.detector.detect(image[None])[0]
-        return RegionTable.from_regions(regions, width / c.width, height / c.height)
+        return RegionTable.from_regions(regions, width / c.width, height / c.height, self.every_class)
 
 
 @dataclass(frozen=True)

@@ -189,7 +189,7 @@ class GroundingTask(TrainingTask):
         choice = self.config.model.region_choice
         model.eval()
         if self._val_tables is None:  # the detector's regions of the val images do not change: detect once
-            reader = RegionReader.load(choice.detector, choice.detector_sha256)
+            reader = RegionReader.load(choice)
             self._val_tables = [reader.table(self.val_set[i].image) for i in range(self._validation_count())]
         items: list[Evidence] = []
         for i, table in enumerate(self._val_tables):

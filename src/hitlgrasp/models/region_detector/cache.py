@@ -19,7 +19,7 @@ from hitlgrasp.data.records import SceneRecord
 from hitlgrasp.models.region_detector.model import RegionDetector, Regions
 from hitlgrasp.paths import PROJECT_ROOT
 
-CACHE_VERSION = 1
+CACHE_VERSION = 2  # 2: with each region's class_scores
 
 
 def file_sha256(path: Path) -> str:
@@ -47,14 +47,20 @@ def images_key(paths: list[Path]) -> str:
 
 def _pack(regions: list[Regions]) -> dict[str, Tensor]:
     counts = torch.tensor([len(r.boxes) for r in regions], dtype=torch.long)
-    return {"counts": counts, "boxes": torch.cat([r.boxes for r in regions]).float(),
-            "labels": torch.cat([r.labels for r in regions]).long(), "scores": torch.cat([r.scores for r in regions]),
-            "features": torch.cat([r.features for r in regions]).half()}
+    packed = {"counts": counts, "boxes": torch.cat([r.boxes for r in regions]).float(),
+              "labels": torch.cat([r.labels for r in regions]).long(),
+              "scores": torch.cat([r.scores for r in regions]),
+              "features": torch.cat([r.features for r in regions]).half()}
+    if regions and all(r.class_scores is not None for r in regions):
+        packed["class_scores"] = torch.cat([r.class_scores for r in regions]).half()
+    return packed
 
 
 def _unpack(packed: dict[str, Tensor]) -> list[Regions]:
     counts = packed["counts"].tolist()
     parts = [packed[k].split(counts) for k in ("boxes", "labels", "scores", "features")]
+    if "class_scores" in packed:
+        parts.append([c.float() for c in packed["class_scores"].split(counts)])
     return [Regions(*fields) for fields in zip(*parts)]
 
 

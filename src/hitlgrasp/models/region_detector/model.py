@@ -31,12 +31,15 @@ LEVELS = ("8", "16", "32")
 @dataclass
 class Regions:
     """One image's detections, best first, in the pixels of the image given: ``boxes`` (N, 4) x1 y1 x2 y2,
-    ``labels`` (N,) class ids into CLASSES, ``scores`` (N,), ``features`` (N, feature_dim)."""
+    ``labels`` (N,) class ids into CLASSES, ``scores`` (N,), ``features`` (N, feature_dim), and, from a
+    detector with a crop classifier, ``class_scores`` (N, C): what it would score each detection's box as
+    every class (``scores`` is the entry of ``labels``), for the models that weigh other readings."""
 
     boxes: Tensor
     labels: Tensor
     scores: Tensor
     features: Tensor
+    class_scores: Tensor | None = None
 
     @property
     def names(self) -> list[str]:
@@ -141,7 +144,7 @@ class RegionDetector(nn.Module):
             detections, vectors = self._renamed(batch.tensors, detections, vectors)
         vectors = vectors.split([len(det["boxes"]) for det in detections])
         detections = d.transform.postprocess(detections, batch.image_sizes, sizes)
-        regions = [Regions(det["boxes"], det["labels"] - 1, det["scores"], vec)
+        regions = [Regions(det["boxes"], det["labels"] - 1, det["scores"], vec, det.get("class_scores"))
                    for det, vec in zip(detections, vectors)]
         return regions, {int(level): value for level, value in features.items()}
 
@@ -150,7 +153,8 @@ class RegionDetector(nn.Module):
         """Each detection (box b, class c, score s) scored again as s^(1-w) p(c|b)^w with the crop
         classifier's p and ``crop_weight`` w, and also offered as each of the crop classifier's
         ``labels_per_region`` likeliest classes for b, scored the same way; duplicates that now share a
-        class are suppressed. Returns the detections and the vectors (their source region's) that remain."""
+        class are suppressed. Returns the detections (each with every class's score of its box,
+        ``class_scores``) and the vectors (their source region's) that remain."""
         c = self.crop_classifier.config
         crop = self.crop_classifier(images, [det["boxes"] for det in detections]).softmax(1)[:, 1:]
         top = min(c.labels_per_region, len(CLASSES))
@@ -161,12 +165,14 @@ class RegionDetector(nn.Module):
             classes = torch.cat([det["labels"][:, None] - 1, probs.topk(top, dim=1).indices], 1)
             rows = torch.arange(len(probs)).repeat_interleave(classes.shape[1])
             label = classes.flatten()
-            score = det["scores"][rows] ** (1 - c.crop_weight) * probs[rows, label] ** c.crop_weight
+            every_class = det["scores"][:, None] ** (1 - c.crop_weight) * probs ** c.crop_weight
+            score = every_class[rows, label]
             keep = score >= self.config.score_threshold
             rows, label, score = rows[keep], label[keep], score[keep]
             keep = batched_nms(det["boxes"][rows], score, label, self.config.nms_threshold)
             keep = keep[:self.config.detections_per_image]  # batched_nms sorts by score
-            renamed.append({"boxes": det["boxes"][rows[keep]], "labels": label[keep] + 1, "scores": score[keep]})
+            renamed.append({"boxes": det["boxes"][rows[keep]], "labels": label[keep] + 1, "scores": score[keep],
+                            "class_scores": every_class[rows[keep]]})
             kept.append(vectors[start:end][rows[keep]])
             start = end
         return renamed, torch.cat(kept)
