@@ -3,7 +3,7 @@ import torch
 
 from hitlgrasp.models.captioner.config import CaptionerConfig
 from hitlgrasp.models.captioner.model import Caption, Captioner, caption_vocabulary
-from hitlgrasp.models.captioner.region_check import borne_out, choose, detected_words, explain_batch, support
+from hitlgrasp.models.captioner.region_check import borne_out, choose, detected_words, every_reading, explain_batch, support
 from hitlgrasp.models.region_detector.model import Regions
 from hitlgrasp.structures.scene import CLASSES
 
@@ -63,3 +63,13 @@ def test_only_detected_classes_may_be_named_and_the_search_keeps_to_them():
     model = Captioner(config).eval()
     for caption in explain_batch(model, [torch.rand(3, 12)] * 4, [SCENE] * 4):
         assert not {"banana", "mobile", "phone"} & set(caption.text.split())
+
+
+def test_every_reading_offers_a_box_as_each_class_it_scores_as():
+    every = torch.zeros(2, len(CLASSES))
+    every[0, CLASSES.index("apple")], every[0, CLASSES.index("tape")] = 0.9, 0.4
+    every[1, CLASSES.index("cup")] = 0.8
+    named = Regions(SCENE.boxes[:2], SCENE.labels[:2], SCENE.scores[:2], torch.zeros(2, 0), every)
+    assert not borne_out("tape on the left of cup", named, 0.3)
+    assert borne_out("tape on the left of cup", every_reading(named), 0.3)
+    assert every_reading(SCENE) is SCENE  # no class scores: as it is

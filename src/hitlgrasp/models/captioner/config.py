@@ -42,6 +42,9 @@ class CaptionerConfig(Section):
     support_weight: Annotated[float, Field(ge=0)] = 0.0
     # beam search names only classes of regions scored at least region_min_score (region_check.py)
     detected_classes_only: bool = False
+    # the rules above read each region as every class the detector scores it as, not only the classes it
+    # offered it as (region_check.every_reading)
+    every_class: bool = False
     vocabulary: tuple[str, ...] = ()  # words of the training targets, built at training
 
 

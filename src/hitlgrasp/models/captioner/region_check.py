@@ -93,12 +93,23 @@ def detected_words(vocabulary: tuple[str, ...], regions: Regions, min_score: flo
     return allowed
 
 
+def every_reading(regions: Regions) -> Regions:
+    """One row per box and class the detector scores it as (its ``class_scores``), so that a box it named
+    wrongly can still bear out a sentence about what it is; the regions as they are without class scores."""
+    if regions.class_scores is None:
+        return regions
+    rows, classes = (regions.class_scores > 0).nonzero(as_tuple=True)
+    return Regions(regions.boxes[rows], classes, regions.class_scores[rows, classes], regions.features[rows, :0])
+
+
 def explain_batch(model: Captioner, inputs: list[Tensor], detected: list[Regions | None]) -> list[Caption]:
     """Each image's explanation from its (N_i, input_dim) region inputs: beam search (naming only detected
     classes when the model says so), then the beam ``choose`` picks; an image without ``detected``
     regions gets its most probable beam."""
     c = model.config
     regions, padding = pad_regions(inputs)
+    if c.every_class:
+        detected = [None if d is None else every_reading(d) for d in detected]
     allowed = None
     if c.detected_classes_only:
         everything = torch.ones(len(c.vocabulary), dtype=torch.bool)

@@ -49,5 +49,6 @@ def caption_samples(root: Path, split: str, detector: RegionDetector, detector_s
     c = detector.config
     return [CaptionSample(record, region_inputs(regions, c.width, c.height, class_features),
                           [swap_left_right(t) for t in grasp_targets(record)] if mirrored else grasp_targets(record),
-                          mirrored, Regions(regions.boxes, regions.labels, regions.scores, regions.features[:, :0]))
+                          mirrored, Regions(regions.boxes, regions.labels, regions.scores, regions.features[:, :0],
+                                            regions.class_scores))
             for record, regions in split_regions(root, split, detector, detector_sha, limit, progress, mirrored)]
