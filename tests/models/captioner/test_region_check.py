@@ -3,7 +3,14 @@ import torch
 
 from hitlgrasp.models.captioner.config import CaptionerConfig
 from hitlgrasp.models.captioner.model import Caption, Captioner, caption_vocabulary
-from hitlgrasp.models.captioner.region_check import borne_out, choose, detected_words, every_reading, explain_batch, support
+from hitlgrasp.models.captioner.region_check import (
+    borne_out,
+    choose,
+    detected_words,
+    every_reading,
+    explain_batch,
+    support,
+)
 from hitlgrasp.models.region_detector.model import Regions
 from hitlgrasp.structures.scene import CLASSES
 
