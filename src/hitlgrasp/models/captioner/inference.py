@@ -73,5 +73,5 @@ class Explainer:
         caption = self.caption(regions)
         c = self.detector.config
         scale = torch.tensor([image.width / c.width, image.height / c.height] * 2)
-        shown = Regions(regions.boxes * scale, regions.labels, regions.scores, regions.features)
+        shown = Regions(regions.boxes * scale, regions.labels, regions.scores, regions.features, regions.class_scores)
         return Explanation(caption.text, caption.score, caption.log_probability, shown)
