@@ -51,11 +51,11 @@ def run_scene(planner: Planner, record: SceneRecord, policy: AskPolicy, out: Pat
                f"say it is {'right' if right else 'wrong'})")
     plan = planner.ask(scene, person, policy)
     if plan.asked:
-        click.echo(f"  the robot is unsure ({policy.signal} confidence {plan.confidence:.3f} below "
-                   f"{policy.threshold:.3f}) and asks")
+        click.echo(f"  the robot is unsure ({policy.signal} confidence {plan.confidence:.4f} below "
+                   f"{policy.threshold:.4f}) and asks")
         click.echo(f"  the person types: '{plan.sentence}'" if plan.corrected else "  the person agrees")
     else:
-        click.echo(f"  the robot is sure enough ({policy.signal} confidence {plan.confidence:.3f}) and goes on")
+        click.echo(f"  the robot is sure enough ({policy.signal} confidence {plan.confidence:.4f}) and goes on")
     if plan.box is None:
         click.echo(f"  grounding (bert): '{plan.sentence}' not found (score {plan.grounding_score:.2f}); no k")
     else:
