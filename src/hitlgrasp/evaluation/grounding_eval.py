@@ -29,6 +29,7 @@ class Outcome:
     present: bool  # the sentence names an object in the scene
     score: float  # 1 - p(not in the scene)
     box_correct: bool  # the box has IoU >= the threshold with the subject's box (False when absent)
+    style: str = ""  # the sentence's phrasing (robot, human); the 5% rule holds for each one separately
 
 
 Item = tuple[torch.Tensor, dict[int, torch.Tensor], list[Query], Any]
@@ -54,7 +55,7 @@ def ground_outcomes(model: Grounder, items: Iterable[Item], batch_size: int = 32
             for query, result in zip(chunk, results):
                 present = query.subject is not None
                 correct = present and box_iou(result.box, boxes[query.subject].tolist()) >= iou
-                outcomes.append(Outcome(present, result.score, correct))
+                outcomes.append(Outcome(present, result.score, correct, query.style))
     return outcomes
 
 
@@ -77,15 +78,27 @@ def grounding_metrics(outcomes: list[Outcome], threshold: float) -> dict[str, fl
     }
 
 
+def rejects_too_many(outcomes: list[Outcome], threshold: float) -> bool:
+    """Whether the threshold rejects more than MAX_PRESENT_REJECTED percent of the true sentences of any
+    one phrasing: a person reads only their own phrasing's false rejections, not the average."""
+    styles = {o.style for o in outcomes if o.present}
+    for style in styles:
+        present = [o for o in outcomes if o.present and o.style == style]
+        if 100.0 * sum(o.score < threshold for o in present) / len(present) > MAX_PRESENT_REJECTED:
+            return True
+    return False
+
+
 def choose_threshold(outcomes: list[Outcome]) -> float:
     """The threshold (0.01 steps) that maximises acc@0.5 plus the share of absent sentences rejected,
-    among those that reject at most MAX_PRESENT_REJECTED percent of true sentences; ties go low."""
-    best, best_value = 0.5, float("-inf")
-    for step in range(1, 100):
+    among those that reject at most MAX_PRESENT_REJECTED percent of the true sentences of each phrasing;
+    ties go low."""
+    best, best_value = 0.0, float("-inf")
+    for step in range(0, 100):
         threshold = step / 100
-        m = grounding_metrics(outcomes, threshold)
-        if m["rejected_present"] > MAX_PRESENT_REJECTED:
+        if rejects_too_many(outcomes, threshold):
             continue
+        m = grounding_metrics(outcomes, threshold)
         value = m["acc@0.5"] + (m["rejected_absent"] if m["n_absent"] else 0.0)
         if value > best_value:
             best, best_value = threshold, value

@@ -195,13 +195,15 @@ class Evidence:
     own_correct: bool
     absent_prob: float
     present: bool
+    style: str = ""  # the sentence's phrasing, for the 5% rule per phrasing
 
 
 def evidence_rows(scores: RegionScores, region_correct: Tensor, own_correct: list[bool], absent: Tensor,
-                  present: list[bool]) -> list[Evidence]:
+                  present: list[bool], styles: list[str] | None = None) -> list[Evidence]:
     """Split one image's factors (N, R) into one :class:`Evidence` per sentence; ``region_correct`` (N, R)."""
+    styles = styles or [""] * len(present)
     return [Evidence(scores.mass[n], scores.subject[n], scores.pair[n], region_correct[n], own_correct[n],
-                     float(absent[n]), present[n]) for n in range(len(present))]
+                     float(absent[n]), present[n], styles[n]) for n in range(len(present))]
 
 
 @dataclass(frozen=True)
@@ -255,7 +257,7 @@ FOUND_GRID = (0.0, 0.15, 0.3, 0.5, 0.7, 1.0)
 def choose_weights(items: list[Evidence], min_mass: float) -> dict[str, float]:
     """The subject and pair weights that ground the most val sentences right (ties: the smaller weights),
     then the found weight and threshold that maximise acc@0.5 plus absent sentences rejected, rejecting at
-    most 5% of true ones (``choose_threshold``). Returns them with the metrics they give."""
+    most 5% of each phrasing's true ones (``choose_threshold``). Returns them with the metrics they give."""
     from hitlgrasp.evaluation.grounding_eval import Outcome, choose_threshold, grounding_metrics
 
     stacked = StackedEvidence.of(items)
@@ -264,10 +266,11 @@ def choose_weights(items: list[Evidence], min_mass: float) -> dict[str, float]:
     subject_weight, pair_weight = max(pairs, key=lambda ab: (int(accuracy[ab].sum()), -sum(ab)))
     correct = accuracy[(subject_weight, pair_weight)].tolist()
     present = stacked.present.tolist()
+    styles = [item.style for item in items]
     best: dict[str, float] = {}
     for weight in FOUND_GRID:
         scores = stacked.product_found(weight).tolist()
-        outcomes = [Outcome(p, score, ok) for p, score, ok in zip(present, scores, correct)]
+        outcomes = [Outcome(p, score, ok, style) for p, score, ok, style in zip(present, scores, correct, styles)]
         threshold = choose_threshold(outcomes)
         m = grounding_metrics(outcomes, threshold)
         value = m["acc@0.5"] + (m["rejected_absent"] if m["n_absent"] else 0.0)

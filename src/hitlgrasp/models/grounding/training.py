@@ -8,17 +8,29 @@ from pathlib import Path
 
 import torch
 from torch import Tensor, nn
+from torchvision import ops
 
 from hitlgrasp.data.grounding_dataset import GroundingDataset, GroundingSample, Query, absent_query, with_absent_queries
 from hitlgrasp.data.scene_graph import RELATIONS
 from hitlgrasp.engine.checkpoint import load_weights_but
 from hitlgrasp.engine.trainer import ParameterGroup, TrainingTask
 from hitlgrasp.evaluation.grounding_eval import choose_threshold, ground_outcomes, grounding_metrics
-from hitlgrasp.evaluation.metrics import box_iou
 from hitlgrasp.models.grounding.config import GroundingRunConfig
 from hitlgrasp.models.grounding.model import GroundingModel
 from hitlgrasp.models.grounding.region_choice import Evidence, RegionReader, RegionTable, choose_weights, evidence_rows
 from hitlgrasp.structures.scene import CLASSES
+
+
+def subject_fits(queries: list[Query], boxes: dict[int, Tensor], regions: Tensor, own: Tensor,
+                 iou: float) -> tuple[Tensor, list[bool]]:
+    """Which regions (N, R) and which of the model's own boxes (N) fit each sentence's subject at ``iou``
+    (none for a sentence about an absent object)."""
+    truth = torch.stack([boxes[q.subject].float() if q.subject is not None else torch.zeros(4) for q in queries])
+    present = torch.tensor([q.subject is not None for q in queries])
+    region_fit = (ops.box_iou(truth, regions.float()) >= iou) & present[:, None]
+    own_fit = (ops.box_iou(truth, own.float()).diagonal() >= iou) & present
+    return region_fit, own_fit.tolist()
+
 
 VALIDATION_QUERIES = {"robot": 6, "human": 4}  # per val image, drawn once, plus one absent sentence per style
 
@@ -199,12 +211,9 @@ class GroundingTask(TrainingTask):
             features = model.image_features(sample.image[None])
             probs, deltas, grid, own = model.own_answer(features, torch.zeros(len(texts), dtype=torch.long), texts)
             scores = model.region_evidence(probs, deltas, grid, texts, table)
-            truth = [None if q.subject is None else sample.boxes[q.subject].tolist() for q in queries]
-            iou = self.config.eval.iou
-            region_correct = torch.tensor([[t is not None and box_iou(b, t) >= iou for b in table.boxes.tolist()]
-                                           for t in truth], dtype=torch.bool).view(len(texts), len(table.boxes))
-            own_correct = [t is not None and box_iou(b, t) >= iou for b, t in zip(own.tolist(), truth)]
-            items += evidence_rows(scores, region_correct, own_correct, probs[:, -1], [t is not None for t in truth])
+            region_correct, own_correct = subject_fits(queries, sample.boxes, table.boxes, own, self.config.eval.iou)
+            items += evidence_rows(scores, region_correct, own_correct, probs[:, -1],
+                                   [q.subject is not None for q in queries], [q.style for q in queries])
         chosen = choose_weights(items, choice.min_mass)
         update = {k: chosen[k] for k in ("subject_weight", "pair_weight", "found_weight", "threshold")}
         model_config = self.config.model.model_copy(update={"region_choice": choice.model_copy(update=update)})

@@ -1,0 +1,33 @@
+from hitlgrasp.evaluation.grounding_eval import Outcome, choose_threshold, grounding_metrics, rejects_too_many
+
+
+def phrasing(style: str, scores: list[float]) -> list[Outcome]:
+    return [Outcome(True, s, True, style) for s in scores]
+
+
+def test_metrics_count_a_rejected_true_sentence_as_wrong():
+    outcomes = phrasing("robot", [0.9, 0.2]) + [Outcome(False, 0.1, False, "absent")]
+    m = grounding_metrics(outcomes, 0.5)
+    assert m["acc@0.5"] == 50.0
+    assert m["rejected_present"] == 50.0
+    assert m["rejected_absent"] == 100.0
+
+
+def test_the_five_percent_rule_holds_for_each_phrasing_not_only_on_average():
+    # robot sentences are sure of themselves; of 20 human ones, two score 0.35: a threshold of 0.4 rejects
+    # 10% of the human phrasing, though only 5% of all true sentences
+    robot = phrasing("robot", [0.99] * 20)
+    human = phrasing("human", [0.35, 0.35] + [0.99] * 18)
+    absent = [Outcome(False, 0.38, False, "absent") for _ in range(10)]
+    outcomes = robot + human + absent
+    assert grounding_metrics(outcomes, 0.4)["rejected_present"] == 5.0
+    assert rejects_too_many(outcomes, 0.4)
+    assert not rejects_too_many(outcomes, 0.3)
+    assert choose_threshold(outcomes) < 0.36
+    pooled = [Outcome(o.present, o.score, o.box_correct) for o in outcomes]  # one phrasing: 5% is allowed
+    assert choose_threshold(pooled) >= 0.38
+
+
+def test_a_threshold_that_rejects_nothing_is_always_allowed():
+    outcomes = phrasing("robot", [0.05, 0.06, 0.07])
+    assert choose_threshold(outcomes) <= 0.05
