@@ -93,3 +93,18 @@ def test_the_committed_grounding_chooses_its_box_among_the_explainers_regions(pl
     assert any(max(abs(a - b) for a, b in zip(plan.box, box)) < 1e-3 for box in region_boxes)
     assert ("region-table", "bert") in scene._cache
     assert not Parts(grounding_regions=False).grounding_reads_regions("bert")
+
+
+def test_the_graph_signal_reads_the_scene_graphs_graspability_of_the_chosen_object(planner):
+    record = SceneRecords(SAMPLE_SIM, "test")[0]
+    scene = planner.features(record.load_image())
+    boxes, probs = planner.graph_nodes(scene)
+    graph = planner.scene_graph(scene)
+    best = int(probs.argmax())
+    assert graph.box == boxes[best].tolist()
+    assert planner.graph_score(scene, graph.box) == pytest.approx(float(probs[best]))
+    assert planner.graph_score(scene, None) == 0.0
+    assert planner.graph_score(scene, [0.0, 0.0, 1.0, 1.0]) == 0.0  # no node there: nothing vouches for it
+    own = planner.scene_text(scene, "bert")
+    asked = planner.ask(scene, lambda e: None, AskPolicy("graph", 1.01))
+    assert asked.asked and asked.confidence == pytest.approx(planner.graph_score(scene, own.box))

@@ -5,8 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 # what the asking robot may read as its confidence: the caption's probability, the grounding score, K-GPN's
-# best grasp score, or their product
-SIGNALS = ("product", "caption", "grounding", "grasp")
+# best grasp score, their product, or how graspable the scene graph finds the object it is about to pick
+SIGNALS = ("product", "caption", "grounding", "grasp", "graph")
 
 
 @dataclass(frozen=True)

@@ -23,7 +23,7 @@ import torch
 from hitlgrasp.models.grasp_detector.model import GraspPrediction
 from hitlgrasp.models.grounding.inference import grounding_threshold
 from hitlgrasp.models.grounding.region_choice import RegionTable
-from hitlgrasp.models.scene_graph.inference import most_graspable
+from hitlgrasp.models.scene_graph.inference import graspability_of, graspable_nodes
 from hitlgrasp.pipelines.ask import AskPolicy
 from hitlgrasp.pipelines.features import SceneFeatures
 from hitlgrasp.pipelines.parts import Parts
@@ -54,6 +54,7 @@ class Plan:
     asked: bool = False  # the robot asked the person
     corrected: bool = False  # the person corrected it
     confidence: float | None = None  # the asking robot's confidence in its own plan
+    graph_score: float | None = None  # how graspable the scene graph finds the object at k (when asked for)
     extra: dict = field(default_factory=dict)
 
     @property
@@ -64,7 +65,7 @@ class Plan:
         """The plan's confidence as one of :data:`SIGNALS` says it."""
         caption, grounding = self.explanation_score or 0.0, self.grounding_score or 0.0
         return {"product": caption * grounding * self.top_grasp_score, "caption": caption, "grounding": grounding,
-                "grasp": self.top_grasp_score}[name]
+                "grasp": self.top_grasp_score, "graph": self.graph_score or 0.0}[name]
 
 
 class Planner:
@@ -113,15 +114,27 @@ class Planner:
     def end2end(self, scene: SceneFeatures) -> Plan:
         return Plan("End2End", self.grasps(scene, None, with_k=False))
 
+    def graph_nodes(self, scene: SceneFeatures) -> tuple[torch.Tensor, torch.Tensor]:
+        """The scene graph's nodes (boxes in image pixels, graspability), computed once per image."""
+        def make() -> tuple[torch.Tensor, torch.Tensor]:
+            c = self.parts.explainer().detector.config
+            boxes, probs = graspable_nodes(self.parts.scene_graph_model(), scene.regions(), c.width, c.height)
+            sx, sy = scene.image.width / c.width, scene.image.height / c.height
+            return boxes * torch.tensor([sx, sy, sx, sy]), probs
+
+        return scene.memo("graph-nodes", make)
+
+    def graph_score(self, scene: SceneFeatures, box: Box | None) -> float:
+        """How graspable the scene graph finds the object at ``box`` (0 without a box)."""
+        return 0.0 if box is None else graspability_of(*self.graph_nodes(scene), box)
+
     def scene_graph(self, scene: SceneFeatures) -> Plan:
-        c = self.parts.explainer().detector.config
-        chosen = most_graspable(self.parts.scene_graph_model(), scene.regions(), c.width, c.height)
-        if chosen is None:
+        boxes, probs = self.graph_nodes(scene)
+        if not len(boxes):
             return Plan("SceneGraph-Rep", self.grasps(scene, None), found=False)
-        (x1, y1, x2, y2), score = chosen
-        sx, sy = scene.image.width / c.width, scene.image.height / c.height
-        box = [x1 * sx, y1 * sy, x2 * sx, y2 * sy]
-        return Plan("SceneGraph-Rep", self.grasps(scene, box), box=box, grounding_score=score)
+        best = int(probs.argmax())
+        box = boxes[best].tolist()
+        return Plan("SceneGraph-Rep", self.grasps(scene, box), box=box, grounding_score=float(probs[best]))
 
     def replan(self, scene: SceneFeatures, text: str, encoder: str = "bert", name: str = "re-plan") -> Plan:
         """Ground ``text`` and grasp its object, reusing every image feature already computed."""
@@ -157,6 +170,8 @@ class Planner:
         threshold; the plan's ``confidence`` is that signal."""
         own = self.scene_text(scene, encoder)
         name = f"SceneText-Ask-{encoder_name(encoder)}"
+        if policy.signal == "graph":
+            own.graph_score = self.graph_score(scene, own.box)
         confidence = own.signal(policy.signal)
         if confidence >= policy.threshold:
             return replace(own, pipeline=name, confidence=confidence)

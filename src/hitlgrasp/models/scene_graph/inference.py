@@ -1,8 +1,10 @@
-"""The scene-graph baseline's choice for one image: the most graspable node's box."""
+"""The scene graph's reading of one image: each node's box and graspability (the baseline picks the most
+graspable), and how graspable it finds the object at a given box (the asking robot's check of its own plan)."""
 
 from __future__ import annotations
 
 import torch
+from torchvision.ops import box_iou
 
 from hitlgrasp.models.region_detector.inputs import region_inputs
 from hitlgrasp.models.region_detector.model import Regions
@@ -11,15 +13,24 @@ from hitlgrasp.models.scene_graph.samples import nodes
 
 
 @torch.no_grad()
-def most_graspable(model: SceneGraphModel, regions: Regions, width: int, height: int
-                   ) -> tuple[list[float], float] | None:
-    """(box in the regions' pixels, graspability probability) of the best node of a ``width`` x ``height``
-    image's regions; None when there is no region."""
+def graspable_nodes(model: SceneGraphModel, regions: Regions, width: int, height: int
+                    ) -> tuple[torch.Tensor, torch.Tensor]:
+    """The scene graph's nodes of a ``width`` x ``height`` image's regions: their boxes (N, 4) in the
+    regions' pixels and their graspability probabilities (N,)."""
     keep = nodes(regions, model.config)
     if not len(keep):
-        return None
+        return torch.zeros(0, 4), torch.zeros(0)
     kept = Regions(regions.boxes[keep].float(), regions.labels[keep], regions.scores[keep], regions.features[keep])
     scale = torch.tensor([width, height, width, height], dtype=torch.float32)
     out = model(region_inputs(kept, width, height, True), kept.boxes / scale)
-    best = int(out.graspable_logits.argmax())
-    return kept.boxes[best].tolist(), float(torch.sigmoid(out.graspable_logits[best]))
+    return kept.boxes, torch.sigmoid(out.graspable_logits)
+
+
+def graspability_of(boxes: torch.Tensor, probs: torch.Tensor, box: list[float], min_iou: float = 0.5) -> float:
+    """The graspability of the node that best overlaps ``box`` (same pixels); 0 when none overlaps it by
+    ``min_iou``: the scene graph does not see the object there, so it cannot vouch for it."""
+    if not len(boxes):
+        return 0.0
+    overlap = box_iou(torch.tensor([box], dtype=torch.float32), boxes.float())[0]
+    best = int(overlap.argmax())
+    return float(probs[best]) if float(overlap[best]) >= min_iou else 0.0
