@@ -32,3 +32,18 @@ def test_keyboard_typos_change_one_letter_or_double_one():
     for _ in range(20):
         typo = heldout.keyboard_typo("spanner", rng)
         assert typo != "spanner" and len(typo) in (7, 8)
+
+
+def test_training_paraphrases_say_nothing_of_the_held_out_phrasing():
+    from hitlgrasp.language import paraphrase
+
+    held_names = {n for names in heldout.SYNONYMS.values() for n in names} - set(CLASSES)
+    lexicon = grammar.lexicon()
+    assert set(paraphrase.NAMES) == set(CLASSES)
+    for names in paraphrase.NAMES.values():
+        assert not set(names) & held_names and not set(names) & set(lexicon)
+    own = {t for ts in paraphrase.TEMPLATES.values() for t in ts}
+    grammar_templates = {t for ts in (*grammar.ROBOT_TEMPLATES.values(), *grammar.HUMAN_TEMPLATES.values()) for t in ts}
+    assert not own & {t for ts in heldout.TEMPLATES.values() for t in ts} and not own & grammar_templates
+    texts = {paraphrase.paraphrase("mobile phone", "left", "cup", random.Random(s)) for s in range(40)}
+    assert len(texts) > 10 and all("left" in t for t in texts)

@@ -172,7 +172,7 @@ def test_the_region_choice_stage_trains_only_the_sentence_head_and_chooses_weigh
     config.write_text(json.dumps({
         "model": {"region_choice": {"detector": str(detector_run / "best"), "hidden": 8}},
         "train": {"stage": "region_choice", "grounding_from": str(source), "epochs": 1, "batch_size": 2,
-                  "limit_batches": 2, "validation_images": 2, "warmup_steps": 1}}))
+                  "limit_batches": 2, "validation_images": 2, "warmup_steps": 1, "paraphrase_share": 0.5}}))
     out = tmp_path / "choice"
     result = CliRunner().invoke(main, ["train", "grounding", "--data", str(SAMPLE_SIM), "--config", str(config),
                                        "--out", str(out)])

@@ -95,6 +95,9 @@ class GroundingTrainSettings(TrainSettings):
     # grounding model of train.grounding_from (frozen), and choose model.region_choice's weights on val
     stage: Literal["grounding", "region_choice"] = "grounding"
     grounding_from: str | None = None
+    # region_choice stage: the share of its sentences said as a training paraphrase instead
+    # (hitlgrasp.language.paraphrase; none of it is held-out phrasing)
+    paraphrase_share: Annotated[float, Field(ge=0, le=1)] = 0.0
 
 
 class GroundingEvalSettings(Section):

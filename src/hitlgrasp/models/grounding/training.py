@@ -15,6 +15,7 @@ from hitlgrasp.data.scene_graph import RELATIONS
 from hitlgrasp.engine.checkpoint import load_weights_but
 from hitlgrasp.engine.trainer import ParameterGroup, TrainingTask
 from hitlgrasp.evaluation.grounding_eval import choose_threshold, ground_outcomes, grounding_metrics
+from hitlgrasp.language.paraphrase import paraphrase
 from hitlgrasp.models.grounding.config import GroundingRunConfig
 from hitlgrasp.models.grounding.model import GroundingModel
 from hitlgrasp.models.grounding.region_choice import Evidence, RegionReader, RegionTable, choose_weights, evidence_rows
@@ -137,14 +138,17 @@ class GroundingTask(TrainingTask):
     def _sentence_parts_loss(self, model: GroundingModel, batch: list[GroundingSample],
                              rng: random.Random) -> dict[str, Tensor]:
         """The sentence head's cross entropy on the scene's own descriptions (their subject's and object's
-        classes and relation; a mirrored image's with left and right swapped), from frozen sentence vectors."""
+        classes and relation; a mirrored image's with left and right swapped), a share of them said as a
+        training paraphrase instead, from frozen sentence vectors."""
         texts, labels = [], []
         for sample in batch:
             known = [q for q in sample.queries if q.subject is not None and q.object is not None and q.relation]
             for query in rng.sample(known, min(len(known), self.config.train.sentences_per_image)):
-                texts.append(query.text)
-                labels.append((CLASSES.index(sample.names[query.subject]), CLASSES.index(sample.names[query.object]),
-                               RELATIONS.index(query.relation)))
+                subject, obj = sample.names[query.subject], sample.names[query.object]
+                said = paraphrase(subject, query.relation, obj, rng) \
+                    if rng.random() < self.config.train.paraphrase_share else query.text
+                texts.append(said)
+                labels.append((CLASSES.index(subject), CLASSES.index(obj), RELATIONS.index(query.relation)))
         if not texts:
             return {"loss_sentence_parts": next(model.sentence_parts.parameters()).sum() * 0.0}
         model.text_encoder.eval()  # frozen: its vectors are the same at every step, so they are cached
