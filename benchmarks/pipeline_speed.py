@@ -1,5 +1,6 @@
-"""One scene through SceneText-BERT (explain, ground, grasp; target 100 ms) and a person's correction
-re-planned from the cached image features (ground the new sentence, grasp its box; target 30 ms).
+"""One scene through SceneText-BERT (explain, ground, grasp; target 100 ms), the asking robot's check of its
+plan with the scene graph (the "graph" signal), and a person's correction re-planned from the cached image
+features (ground the new sentence, grasp its box; target 30 ms).
 
     .venv/bin/python benchmarks/pipeline_speed.py --data data/sim [--threads 2] [--own-grounding-encoder]
         [--own-grounding-box]
@@ -36,7 +37,7 @@ def main() -> None:
     torch.set_num_threads(args.threads)
     planner = Planner(Parts(share_encoder=not args.own_grounding_encoder, grounding_regions=not args.own_grounding_box))
     records = SceneRecords(args.data, args.split)
-    scene_times, replan_times = [], []
+    scene_times, graph_times, replan_times = [], [], []
     for i in range(min(args.limit, len(records))):
         record = records[i]
         image = record.load_image()
@@ -45,7 +46,10 @@ def main() -> None:
         plan = planner.scene_text(planner.features(image), "bert")
         scene_times.append(time.perf_counter() - start)
         scene = planner.features(image)
-        planner.scene_text(scene, "bert")
+        own = planner.scene_text(scene, "bert")
+        start = time.perf_counter()
+        planner.graph_score(scene, own.box)
+        graph_times.append(time.perf_counter() - start)
         correction = SimulatedHuman(record).correction()
         if correction is None or correction.text is None:
             continue
@@ -54,9 +58,10 @@ def main() -> None:
         planner.replan(scene, correction.text, "bert")
         replan_times.append(time.perf_counter() - start)
         del plan
-    scene_times, replan_times = scene_times[1:], replan_times[1:]  # the first calls warm up
+    scene_times, graph_times, replan_times = scene_times[1:], graph_times[1:], replan_times[1:]  # warm-up calls
     print(f"SceneText-BERT: median {1000 * statistics.median(scene_times):.1f} ms per scene (p90 "
-          f"{1000 * sorted(scene_times)[int(0.9 * (len(scene_times) - 1))]:.1f}); a correction's re-plan from "
+          f"{1000 * sorted(scene_times)[int(0.9 * (len(scene_times) - 1))]:.1f}); the scene-graph check: median "
+          f"{1000 * statistics.median(graph_times):.1f} ms; a correction's re-plan from "
           f"cached features: median {1000 * statistics.median(replan_times):.1f} ms; {len(scene_times)} scenes, "
           f"{args.threads} threads")
 
