@@ -1,4 +1,10 @@
-from hitlgrasp.evaluation.grounding_eval import Outcome, choose_threshold, grounding_metrics, rejects_too_many
+from hitlgrasp.evaluation.grounding_eval import (
+    Outcome,
+    choose_threshold,
+    grounding_metrics,
+    present_scores_by_style,
+    rejects_too_many,
+)
 
 
 def phrasing(style: str, scores: list[float]) -> list[Outcome]:
@@ -21,8 +27,8 @@ def test_the_five_percent_rule_holds_for_each_phrasing_not_only_on_average():
     absent = [Outcome(False, 0.38, False, "absent") for _ in range(10)]
     outcomes = robot + human + absent
     assert grounding_metrics(outcomes, 0.4)["rejected_present"] == 5.0
-    assert rejects_too_many(outcomes, 0.4)
-    assert not rejects_too_many(outcomes, 0.3)
+    assert rejects_too_many(present_scores_by_style(outcomes), 0.4)
+    assert not rejects_too_many(present_scores_by_style(outcomes), 0.3)
     assert choose_threshold(outcomes) < 0.36
     pooled = [Outcome(o.present, o.score, o.box_correct) for o in outcomes]  # one phrasing: 5% is allowed
     assert choose_threshold(pooled) >= 0.38

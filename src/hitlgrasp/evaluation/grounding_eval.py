@@ -78,15 +78,21 @@ def grounding_metrics(outcomes: list[Outcome], threshold: float) -> dict[str, fl
     }
 
 
-def rejects_too_many(outcomes: list[Outcome], threshold: float) -> bool:
+def present_scores_by_style(outcomes: list[Outcome]) -> list[list[float]]:
+    """The scores of the true sentences of each phrasing, one list per phrasing."""
+    groups: dict[str, list[float]] = {}
+    for o in outcomes:
+        if o.present:
+            groups.setdefault(o.style, []).append(o.score)
+    return list(groups.values())
+
+
+def rejects_too_many(groups: list[list[float]], threshold: float) -> bool:
     """Whether the threshold rejects more than MAX_PRESENT_REJECTED percent of the true sentences of any
-    one phrasing: a person reads only their own phrasing's false rejections, not the average."""
-    styles = {o.style for o in outcomes if o.present}
-    for style in styles:
-        present = [o for o in outcomes if o.present and o.style == style]
-        if 100.0 * sum(o.score < threshold for o in present) / len(present) > MAX_PRESENT_REJECTED:
-            return True
-    return False
+    one phrasing (``groups``: :func:`present_scores_by_style`): a person reads only their own phrasing's
+    false rejections, not the average."""
+    return any(100.0 * sum(score < threshold for score in scores) / len(scores) > MAX_PRESENT_REJECTED
+               for scores in groups)
 
 
 def choose_threshold(outcomes: list[Outcome]) -> float:
@@ -94,9 +100,10 @@ def choose_threshold(outcomes: list[Outcome]) -> float:
     among those that reject at most MAX_PRESENT_REJECTED percent of the true sentences of each phrasing;
     ties go low."""
     best, best_value = 0.0, float("-inf")
+    groups = present_scores_by_style(outcomes)
     for step in range(0, 100):
         threshold = step / 100
-        if rejects_too_many(outcomes, threshold):
+        if rejects_too_many(groups, threshold):
             continue
         m = grounding_metrics(outcomes, threshold)
         value = m["acc@0.5"] + (m["rejected_absent"] if m["n_absent"] else 0.0)
