@@ -1,5 +1,7 @@
 from hitlgrasp.evaluation.grounding_eval import (
+    MAX_PRESENT_REJECTED,
     Outcome,
+    allowed_rejections,
     choose_threshold,
     grounding_metrics,
     present_scores_by_style,
@@ -29,9 +31,19 @@ def test_the_five_percent_rule_holds_for_each_phrasing_not_only_on_average():
     assert grounding_metrics(outcomes, 0.4)["rejected_present"] == 5.0
     assert rejects_too_many(present_scores_by_style(outcomes), 0.4)
     assert not rejects_too_many(present_scores_by_style(outcomes), 0.3)
-    assert choose_threshold(outcomes) < 0.36
+    assert choose_threshold(outcomes, z=0) < 0.36
     pooled = [Outcome(o.present, o.score, o.box_correct) for o in outcomes]  # one phrasing: 5% is allowed
-    assert choose_threshold(pooled) >= 0.38
+    assert choose_threshold(pooled, z=0) >= 0.38
+
+
+def test_a_threshold_chosen_on_few_sentences_keeps_further_below_the_limit():
+    assert allowed_rejections(100, 0) == MAX_PRESENT_REJECTED
+    assert allowed_rejections(100, 1.645) < allowed_rejections(3000, 1.645) < MAX_PRESENT_REJECTED
+    assert allowed_rejections(10, 1.645) == 0.0
+    # 2 of 40 true sentences below 0.35 (5%): allowed as the plain limit, not with the safety margin
+    outcomes = phrasing("robot", [0.35, 0.35] + [0.99] * 38) + [Outcome(False, 0.38, False, "absent")] * 10
+    assert choose_threshold(outcomes, z=0) >= 0.38
+    assert choose_threshold(outcomes) <= 0.35
 
 
 def test_a_threshold_that_rejects_nothing_is_always_allowed():

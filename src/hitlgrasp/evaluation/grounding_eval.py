@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
@@ -13,6 +14,9 @@ from hitlgrasp.data.grounding_dataset import Query
 from hitlgrasp.evaluation.metrics import box_iou
 
 MAX_PRESENT_REJECTED = 5.0  # percent of true sentences the chosen threshold may reject, at most
+# a threshold chosen on val keeps this many standard errors of the val estimate below that limit, so that
+# the promise holds on scenes it was not chosen on (one-sided 95%)
+SAFETY_Z = 1.645
 
 
 class Grounder(Protocol):
@@ -87,23 +91,30 @@ def present_scores_by_style(outcomes: list[Outcome]) -> list[list[float]]:
     return list(groups.values())
 
 
-def rejects_too_many(groups: list[list[float]], threshold: float) -> bool:
-    """Whether the threshold rejects more than MAX_PRESENT_REJECTED percent of the true sentences of any
-    one phrasing (``groups``: :func:`present_scores_by_style`): a person reads only their own phrasing's
-    false rejections, not the average."""
-    return any(100.0 * sum(score < threshold for score in scores) / len(scores) > MAX_PRESENT_REJECTED
+def allowed_rejections(count: int, z: float) -> float:
+    """Percent of ``count`` true sentences a threshold chosen on them may reject: MAX_PRESENT_REJECTED less
+    ``z`` standard errors of a rate of that size measured on ``count`` sentences (0 when none would be)."""
+    rate = MAX_PRESENT_REJECTED / 100
+    return max(0.0, MAX_PRESENT_REJECTED - 100 * z * math.sqrt(rate * (1 - rate) / max(count, 1)))
+
+
+def rejects_too_many(groups: list[list[float]], threshold: float, z: float = 0.0) -> bool:
+    """Whether the threshold rejects more than :func:`allowed_rejections` percent of the true sentences of
+    any one phrasing (``groups``: :func:`present_scores_by_style`): a person reads only their own
+    phrasing's false rejections, not the average. ``z`` 0: the plain MAX_PRESENT_REJECTED."""
+    return any(100.0 * sum(score < threshold for score in scores) / len(scores) > allowed_rejections(len(scores), z)
                for scores in groups)
 
 
-def choose_threshold(outcomes: list[Outcome]) -> float:
+def choose_threshold(outcomes: list[Outcome], z: float = SAFETY_Z) -> float:
     """The threshold (0.01 steps) that maximises acc@0.5 plus the share of absent sentences rejected,
-    among those that reject at most MAX_PRESENT_REJECTED percent of the true sentences of each phrasing;
-    ties go low."""
+    among those that reject at most :func:`allowed_rejections` percent of the true sentences of each
+    phrasing (``z`` standard errors of safety below MAX_PRESENT_REJECTED); ties go low."""
     best, best_value = 0.0, float("-inf")
     groups = present_scores_by_style(outcomes)
     for step in range(0, 100):
         threshold = step / 100
-        if rejects_too_many(groups, threshold):
+        if rejects_too_many(groups, threshold, z):
             continue
         m = grounding_metrics(outcomes, threshold)
         value = m["acc@0.5"] + (m["rejected_absent"] if m["n_absent"] else 0.0)
