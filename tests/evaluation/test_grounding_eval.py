@@ -1,10 +1,9 @@
 from hitlgrasp.evaluation.grounding_eval import (
-    MAX_PRESENT_REJECTED,
     Outcome,
-    allowed_rejections,
     choose_threshold,
     grounding_metrics,
     present_scores_by_style,
+    rejection_bound,
     rejects_too_many,
 )
 
@@ -37,13 +36,24 @@ def test_the_five_percent_rule_holds_for_each_phrasing_not_only_on_average():
 
 
 def test_a_threshold_chosen_on_few_sentences_keeps_further_below_the_limit():
-    assert allowed_rejections(100, 0) == MAX_PRESENT_REJECTED
-    assert allowed_rejections(100, 1.645) < allowed_rejections(3000, 1.645) < MAX_PRESENT_REJECTED
-    assert allowed_rejections(10, 1.645) == 0.0
     # 2 of 40 true sentences below 0.35 (5%): allowed as the plain limit, not with the safety margin
     outcomes = phrasing("robot", [0.35, 0.35] + [0.99] * 38) + [Outcome(False, 0.38, False, "absent")] * 10
     assert choose_threshold(outcomes, z=0) >= 0.38
     assert choose_threshold(outcomes) <= 0.35
+    few, many = (present_scores_by_style(phrasing("robot", [0.1] * n + [0.9] * (19 * n)))[0] for n in (2, 200))
+    assert rejection_bound(few, 0.5, 0) == rejection_bound(many, 0.5, 0) == 5.0
+    assert 5.0 < rejection_bound(many, 0.5, 1.645) < rejection_bound(few, 0.5, 1.645)
+
+
+def test_sentences_of_one_image_rejected_together_count_as_one_draw():
+    # 100 images of 10 sentences; 5 images lose all their sentences, or 50 images lose one each
+    def outcomes(lost: set[tuple[int, int]]) -> list[Outcome]:
+        return [Outcome(True, 0.1 if (i, k) in lost else 0.9, True, "robot", i) for i in range(100) for k in range(10)]
+
+    together = present_scores_by_style(outcomes({(i, k) for i in range(5) for k in range(10)}))[0]
+    spread = present_scores_by_style(outcomes({(i, 0) for i in range(50)}))[0]
+    assert rejection_bound(together, 0.5, 0) == rejection_bound(spread, 0.5, 0) == 5.0
+    assert rejection_bound(together, 0.5, 1.645) > rejection_bound(spread, 0.5, 1.645) + 1.0
 
 
 def test_a_threshold_that_rejects_nothing_is_always_allowed():

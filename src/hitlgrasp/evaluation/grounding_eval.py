@@ -14,8 +14,8 @@ from hitlgrasp.data.grounding_dataset import Query
 from hitlgrasp.evaluation.metrics import box_iou
 
 MAX_PRESENT_REJECTED = 5.0  # percent of true sentences the chosen threshold may reject, at most
-# a threshold chosen on val keeps this many standard errors of the val estimate below that limit, so that
-# the promise holds on scenes it was not chosen on (one-sided 95%)
+# a threshold chosen on val keeps the val rejection rate this many standard errors below that limit, so
+# that the promise holds on scenes it was not chosen on (one-sided 95%)
 SAFETY_Z = 1.645
 
 
@@ -34,6 +34,7 @@ class Outcome:
     score: float  # 1 - p(not in the scene)
     box_correct: bool  # the box has IoU >= the threshold with the subject's box (False when absent)
     style: str = ""  # the sentence's phrasing (robot, human); the 5% rule holds for each one separately
+    image: int | None = None  # which image it was asked about (its sentences' errors go together); None: its own
 
 
 Item = tuple[torch.Tensor, dict[int, torch.Tensor], list[Query], Any]
@@ -45,8 +46,8 @@ def ground_outcomes(model: Grounder, items: Iterable[Item], batch_size: int = 32
     the queries, the image's region table or None: see ``GroundingModel.ground_features``)."""
     model.eval()
     outcomes: list[Outcome] = []
-    for image, boxes, queries, table in tqdm(items, total=total, desc="eval grounding",
-                                             disable=None if progress else True, leave=False):
+    shown = tqdm(items, total=total, desc="eval grounding", disable=None if progress else True, leave=False)
+    for image_index, (image, boxes, queries, table) in enumerate(shown):
         if not queries:
             continue
         with torch.no_grad():
@@ -59,7 +60,7 @@ def ground_outcomes(model: Grounder, items: Iterable[Item], batch_size: int = 32
             for query, result in zip(chunk, results):
                 present = query.subject is not None
                 correct = present and box_iou(result.box, boxes[query.subject].tolist()) >= iou
-                outcomes.append(Outcome(present, result.score, correct, query.style))
+                outcomes.append(Outcome(present, result.score, correct, query.style, image_index))
     return outcomes
 
 
@@ -82,34 +83,57 @@ def grounding_metrics(outcomes: list[Outcome], threshold: float) -> dict[str, fl
     }
 
 
-def present_scores_by_style(outcomes: list[Outcome]) -> list[list[float]]:
-    """The scores of the true sentences of each phrasing, one list per phrasing."""
-    groups: dict[str, list[float]] = {}
+@dataclass(frozen=True)
+class Phrasing:
+    """The true sentences of one phrasing: their scores and which image each was asked about (0..M-1)."""
+
+    scores: torch.Tensor  # (N,) float64
+    images: torch.Tensor  # (N,) long
+
+
+def present_scores_by_style(outcomes: list[Outcome]) -> list[Phrasing]:
+    """The true sentences of each phrasing, one :class:`Phrasing` per phrasing."""
+    groups: dict[str, list[Outcome]] = {}
     for o in outcomes:
         if o.present:
-            groups.setdefault(o.style, []).append(o.score)
-    return list(groups.values())
+            groups.setdefault(o.style, []).append(o)
+    phrasings = []
+    for items in groups.values():
+        keys = [("own", n) if o.image is None else ("image", o.image) for n, o in enumerate(items)]
+        index = {key: i for i, key in enumerate(dict.fromkeys(keys))}
+        phrasings.append(Phrasing(torch.tensor([o.score for o in items], dtype=torch.float64),
+                                  torch.tensor([index[key] for key in keys], dtype=torch.long)))
+    return phrasings
 
 
-def allowed_rejections(count: int, z: float) -> float:
-    """Percent of ``count`` true sentences a threshold chosen on them may reject: MAX_PRESENT_REJECTED less
-    ``z`` standard errors of a rate of that size measured on ``count`` sentences (0 when none would be)."""
-    rate = MAX_PRESENT_REJECTED / 100
-    return max(0.0, MAX_PRESENT_REJECTED - 100 * z * math.sqrt(rate * (1 - rate) / max(count, 1)))
+def rejection_bound(phrasing: Phrasing, threshold: float, z: float) -> float:
+    """Percent of the phrasing's true sentences the threshold rejects, plus ``z`` standard errors of that
+    rate. The standard error is clustered by image (Liang and Zeger's sandwich estimate): one image's
+    sentences tend to be rejected together, so they count as one draw, not as many."""
+    rejected = (phrasing.scores < threshold).double()
+    count = len(rejected)
+    rate = float(rejected.mean())
+    if z == 0 or rate == 0:
+        return 100.0 * rate
+    clusters = int(phrasing.images.max()) + 1
+    per_image = torch.zeros(clusters, dtype=torch.float64).index_add_(0, phrasing.images, rejected)
+    sizes = torch.bincount(phrasing.images, minlength=clusters).double()
+    spread = float(((per_image - rate * sizes) ** 2).sum()) / count**2
+    correction = clusters / (clusters - 1) if clusters > 1 else 1.0
+    return 100.0 * (rate + z * math.sqrt(correction * spread))
 
 
-def rejects_too_many(groups: list[list[float]], threshold: float, z: float = 0.0) -> bool:
-    """Whether the threshold rejects more than :func:`allowed_rejections` percent of the true sentences of
-    any one phrasing (``groups``: :func:`present_scores_by_style`): a person reads only their own
-    phrasing's false rejections, not the average. ``z`` 0: the plain MAX_PRESENT_REJECTED."""
-    return any(100.0 * sum(score < threshold for score in scores) / len(scores) > allowed_rejections(len(scores), z)
-               for scores in groups)
+def rejects_too_many(groups: list[Phrasing], threshold: float, z: float = 0.0) -> bool:
+    """Whether, for any one phrasing (``groups``: :func:`present_scores_by_style`), the threshold's
+    :func:`rejection_bound` exceeds MAX_PRESENT_REJECTED: a person reads only their own phrasing's false
+    rejections, not the average. ``z`` 0: the measured rate itself."""
+    return any(rejection_bound(group, threshold, z) > MAX_PRESENT_REJECTED for group in groups)
 
 
 def choose_threshold(outcomes: list[Outcome], z: float = SAFETY_Z) -> float:
     """The threshold (0.01 steps) that maximises acc@0.5 plus the share of absent sentences rejected,
-    among those that reject at most :func:`allowed_rejections` percent of the true sentences of each
-    phrasing (``z`` standard errors of safety below MAX_PRESENT_REJECTED); ties go low."""
+    among those whose rate of rejected true sentences, plus ``z`` standard errors, is at most
+    MAX_PRESENT_REJECTED for each phrasing (:func:`rejects_too_many`); ties go low."""
     best, best_value = 0.0, float("-inf")
     groups = present_scores_by_style(outcomes)
     for step in range(0, 100):

@@ -196,14 +196,16 @@ class Evidence:
     absent_prob: float
     present: bool
     style: str = ""  # the sentence's phrasing, for the 5% rule per phrasing
+    image: int | None = None  # which val image it was asked about, for the rule's standard error
 
 
 def evidence_rows(scores: RegionScores, region_correct: Tensor, own_correct: list[bool], absent: Tensor,
-                  present: list[bool], styles: list[str] | None = None) -> list[Evidence]:
+                  present: list[bool], styles: list[str] | None = None, image: int | None = None
+                  ) -> list[Evidence]:
     """Split one image's factors (N, R) into one :class:`Evidence` per sentence; ``region_correct`` (N, R)."""
     styles = styles or [""] * len(present)
     return [Evidence(scores.mass[n], scores.subject[n], scores.pair[n], region_correct[n], own_correct[n],
-                     float(absent[n]), present[n], styles[n]) for n in range(len(present))]
+                     float(absent[n]), present[n], styles[n], image) for n in range(len(present))]
 
 
 @dataclass(frozen=True)
@@ -266,11 +268,11 @@ def choose_weights(items: list[Evidence], min_mass: float) -> dict[str, float]:
     subject_weight, pair_weight = max(pairs, key=lambda ab: (int(accuracy[ab].sum()), -sum(ab)))
     correct = accuracy[(subject_weight, pair_weight)].tolist()
     present = stacked.present.tolist()
-    styles = [item.style for item in items]
     best: dict[str, float] = {}
     for weight in FOUND_GRID:
         scores = stacked.product_found(weight).tolist()
-        outcomes = [Outcome(p, score, ok, style) for p, score, ok, style in zip(present, scores, correct, styles)]
+        outcomes = [Outcome(p, score, ok, item.style, item.image)
+                    for p, score, ok, item in zip(present, scores, correct, items)]
         threshold = choose_threshold(outcomes)
         m = grounding_metrics(outcomes, threshold)
         value = m["acc@0.5"] + (m["rejected_absent"] if m["n_absent"] else 0.0)

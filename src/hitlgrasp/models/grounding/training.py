@@ -217,7 +217,7 @@ class GroundingTask(TrainingTask):
             scores = model.region_evidence(probs, deltas, grid, texts, table)
             region_correct, own_correct = subject_fits(queries, sample.boxes, table.boxes, own, self.config.eval.iou)
             items += evidence_rows(scores, region_correct, own_correct, probs[:, -1],
-                                   [q.subject is not None for q in queries], [q.style for q in queries])
+                                   [q.subject is not None for q in queries], [q.style for q in queries], i)
         chosen = choose_weights(items, choice.min_mass)
         update = {k: chosen[k] for k in ("subject_weight", "pair_weight", "found_weight", "threshold")}
         model_config = self.config.model.model_copy(update={"region_choice": choice.model_copy(update=update)})
