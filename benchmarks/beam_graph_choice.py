@@ -17,18 +17,14 @@ import math
 from pathlib import Path
 
 import torch
-from torchvision.ops import box_iou
 
 from hitlgrasp.data.records import SceneRecords
 from hitlgrasp.evaluation.caption_eval import judge
-from hitlgrasp.language.checker import DescriptionError, parse_description
-from hitlgrasp.models.captioner.model import pad_regions
-from hitlgrasp.models.captioner.region_check import SAME_OBJECT_IOU, _holds, detected_words, every_reading
+from hitlgrasp.models.captioner.region_check import backing, final_beams
 from hitlgrasp.models.region_detector.inputs import region_inputs
 from hitlgrasp.models.region_detector.model import Regions
 from hitlgrasp.models.scene_graph.inference import graspability_of, graspable_nodes
 from hitlgrasp.pipelines.parts import Parts
-from hitlgrasp.structures.scene import CLASSES
 
 WEIGHTS = (0.0, 0.5, 1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 20.0)
 FLOOR = 1e-3  # a subject the graph does not see counts as barely graspable, not impossible
@@ -39,19 +35,10 @@ Beam = tuple[float, list[tuple[float, float]], bool]  # log-probability, (pair s
 def backed_pairs(text: str, regions: Regions, min_score: float, graph: tuple[torch.Tensor, torch.Tensor]
                  ) -> list[tuple[float, float]]:
     """(product of the two detection scores, graspability of the subject) for each pair of detected regions
-    of the sentence's classes between which its relation can hold (as region_check.support finds them)."""
-    try:
-        parsed = parse_description(text)
-    except DescriptionError:
-        return []
-    keep = regions.scores >= min_score
-    boxes, scores = regions.boxes[keep].float(), regions.scores[keep].float()
-    names = [CLASSES[i] for i in regions.labels[keep].tolist()]
-    overlap = box_iou(boxes, boxes)
-    return [(float(scores[s] * scores[o]), graspability_of(*graph, boxes[s].tolist()))
-            for s, subject in enumerate(names) if subject == parsed.subject
-            for o, obj in enumerate(names) if obj == parsed.object
-            if s != o and overlap[s, o] <= SAME_OBJECT_IOU and _holds(parsed.relation, boxes[s], boxes[o])]
+    that bears the sentence out (region_check.backing)."""
+    found = backing(text, regions, min_score)
+    return [(float(found.scores[s] * found.scores[o]), graspability_of(*graph, found.boxes[s].tolist()))
+            for s, o in found.pairs]
 
 
 def choose(beams: list[Beam], support_weight: float, g: float) -> int:
@@ -80,10 +67,8 @@ def main() -> None:
         for i in range(min(args.limit or len(records), len(records))):
             record = records[i]
             regions = explainer.regions(record.load_image())
-            padded, padding = pad_regions([region_inputs(regions, d.width, d.height, c.class_features)])
-            read = every_reading(regions) if c.every_class else regions
-            allowed = detected_words(c.vocabulary, read, c.region_min_score)[None] if c.detected_classes_only else None
-            beams = captioner.beam_candidates(captioner.encode(padded, padding), padding, allowed=allowed)[0]
+            beams, read = (x[0] for x in final_beams(captioner, [region_inputs(regions, d.width, d.height,
+                                                                               c.class_features)], [regions]))
             graph = graspable_nodes(graph_model, regions, d.width, d.height)
             images.append([(b.log_probability, backed_pairs(b.text, read, c.region_min_score, graph),
                             judge(b.text, record)[0]) for b in beams])

@@ -4,6 +4,7 @@ import torch
 from hitlgrasp.models.captioner.config import CaptionerConfig
 from hitlgrasp.models.captioner.model import Caption, Captioner, caption_vocabulary
 from hitlgrasp.models.captioner.region_check import (
+    backing,
     borne_out,
     choose,
     detected_words,
@@ -55,6 +56,15 @@ def test_support_is_the_best_pair_of_detection_scores_and_its_weight_trades_it_a
     beams = [Caption("cup on notebook", -0.5), Caption("apple on the left of cup", -0.7)]  # 0.56 vs 0.72
     assert choose(beams, SCENE, 0.3) is beams[0]
     assert choose(beams, SCENE, 0.3, support_weight=1.0) is beams[1]  # -0.5 + log 0.56 < -0.7 + log 0.72
+
+
+def test_backing_names_the_regions_and_pairs_a_sentence_is_held_to():
+    found = backing("cup on notebook", SCENE, 0.3)
+    assert len(found.boxes) == 3 and found.relation == "on"  # the banana scores below 0.3
+    assert found.pairs == [(1, 2)]
+    assert backing("apple on the right of cup", SCENE, 0.3).pairs == []
+    unreadable = backing("apple apple", SCENE, 0.3)
+    assert unreadable.relation is None and unreadable.pairs == []
 
 
 def test_only_detected_classes_may_be_named_and_the_search_keeps_to_them():

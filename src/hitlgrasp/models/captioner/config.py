@@ -4,13 +4,37 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from hitlgrasp.config import RunConfig, Section
 from hitlgrasp.engine.settings import TrainSettings
 
 Count = Annotated[int, Field(ge=1)]
 Unit = Annotated[float, Field(ge=0, lt=1)]
+BEAM_FEATURES = 20  # what beam_ranker.beam_features reads of one beam
+
+
+class BeamRanker(Section):
+    """A fitted ranker: standardisation, weights (bias last), and the detector input size it was fitted at."""
+
+    width: int
+    height: int
+    mean: list[float]
+    scale: list[float]
+    weights: list[float]
+
+    @model_validator(mode="after")
+    def _sizes_agree(self) -> BeamRanker:
+        if not (len(self.mean) == len(self.scale) == BEAM_FEATURES and len(self.weights) == BEAM_FEATURES + 1):
+            raise ValueError(f"a beam ranker has {BEAM_FEATURES} means and scales and {BEAM_FEATURES + 1} weights")
+        if min(self.scale) <= 0:
+            raise ValueError("a beam ranker's scales are positive")
+        return self
+
+    def score(self, features: list[float]) -> float:
+        """The predicted log-odds that the beam is right."""
+        standard = [(f - m) / s for f, m, s in zip(features, self.mean, self.scale)]
+        return sum(w * x for w, x in zip(self.weights, standard)) + self.weights[-1]
 
 
 class CaptionerConfig(Section):
@@ -45,6 +69,8 @@ class CaptionerConfig(Section):
     # the rules above read each region as every class the detector scores it as, not only the classes it
     # offered it as (region_check.every_reading)
     every_class: bool = False
+    # a learnt choice among the beams instead of the rules above (beam_ranker.py); None: the rules
+    beam_ranker: BeamRanker | None = None
     vocabulary: tuple[str, ...] = ()  # words of the training targets, built at training
 
 

@@ -15,6 +15,7 @@ not see.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import torch
 from torch import Tensor
@@ -38,25 +39,41 @@ def _holds(relation: str, subject: Tensor, obj: Tensor) -> bool:
     return bool(overlap_x > 0 and overlap_y > 0)
 
 
-def support(text: str, regions: Regions, min_score: float) -> float:
-    """How strongly the detected regions bear the sentence out: the best product of the two detection
-    scores over pairs of regions (each scored at least ``min_score``, not one object) of the classes it
-    names between which its relation can hold; 0 when there is none or the sentence is unreadable."""
+@dataclass(frozen=True)
+class Backing:
+    """The regions a sentence is held to (those scored at least the minimum) and the (subject, object)
+    index pairs among them, of the two classes it names and not one object, between which its relation
+    can hold."""
+
+    boxes: Tensor
+    scores: Tensor
+    pairs: list[tuple[int, int]]
+    relation: str | None  # None: the sentence is unreadable
+
+
+def backing(text: str, regions: Regions, min_score: float) -> Backing:
+    keep = regions.scores >= min_score
+    boxes, scores = regions.boxes[keep].float(), regions.scores[keep].float()
     try:
         parsed = parse_description(text)
     except DescriptionError:
-        return 0.0
-    keep = regions.scores >= min_score
-    boxes, scores = regions.boxes[keep].float(), regions.scores[keep].float()
+        return Backing(boxes, scores, [], None)
     names = [CLASSES[i] for i in regions.labels[keep].tolist()]
     subjects = [i for i, name in enumerate(names) if name == parsed.subject]
     objects = [i for i, name in enumerate(names) if name == parsed.object]
     if not subjects or not objects:
-        return 0.0
+        return Backing(boxes, scores, [], parsed.relation)
     overlap = box_iou(boxes, boxes)
-    return max((float(scores[s] * scores[o]) for s in subjects for o in objects
-                if s != o and overlap[s, o] <= SAME_OBJECT_IOU and _holds(parsed.relation, boxes[s], boxes[o])),
-               default=0.0)
+    pairs = [(s, o) for s in subjects for o in objects
+             if s != o and overlap[s, o] <= SAME_OBJECT_IOU and _holds(parsed.relation, boxes[s], boxes[o])]
+    return Backing(boxes, scores, pairs, parsed.relation)
+
+
+def support(text: str, regions: Regions, min_score: float) -> float:
+    """How strongly the detected regions bear the sentence out: the best product of the two detection
+    scores over its :func:`backing` pairs; 0 when there is none or the sentence is unreadable."""
+    found = backing(text, regions, min_score)
+    return max((float(found.scores[s] * found.scores[o]) for s, o in found.pairs), default=0.0)
 
 
 def borne_out(text: str, regions: Regions, min_score: float) -> bool:
@@ -102,10 +119,11 @@ def every_reading(regions: Regions) -> Regions:
     return Regions(regions.boxes[rows], classes, regions.class_scores[rows, classes], regions.features[rows, :0])
 
 
-def explain_batch(model: Captioner, inputs: list[Tensor], detected: list[Regions | None]) -> list[Caption]:
-    """Each image's explanation from its (N_i, input_dim) region inputs: beam search (naming only detected
-    classes when the model says so), then the beam ``choose`` picks; an image without ``detected``
-    regions gets its most probable beam."""
+def final_beams(model: Captioner, inputs: list[Tensor], detected: list[Regions | None]
+                ) -> tuple[list[list[Caption]], list[Regions | None]]:
+    """Each image's final beams from its (N_i, input_dim) region inputs, most probable first (naming only
+    detected classes when the model says so), and the regions they are held to (each box as every class
+    it is scored as, when the model reads them so)."""
     c = model.config
     regions, padding = pad_regions(inputs)
     if c.every_class:
@@ -115,6 +133,23 @@ def explain_batch(model: Captioner, inputs: list[Tensor], detected: list[Regions
         everything = torch.ones(len(c.vocabulary), dtype=torch.bool)
         allowed = torch.stack([everything if d is None else detected_words(c.vocabulary, d, c.region_min_score)
                                for d in detected])
-    beams = model.beam_candidates(model.encode(regions, padding), padding, allowed=allowed)
-    return [choose(b, d, c.region_min_score, c.support_weight) if c.region_check and d is not None else b[0]
-            for b, d in zip(beams, detected)]
+    return model.beam_candidates(model.encode(regions, padding), padding, allowed=allowed), detected
+
+
+def explain_batch(model: Captioner, inputs: list[Tensor], detected: list[Regions | None]) -> list[Caption]:
+    """Each image's explanation: of its :func:`final_beams`, the one the model's beam ranker rates best when
+    it has one (beam_ranker.py), else the one ``choose`` picks; an image without ``detected`` regions gets
+    its most probable beam."""
+    from hitlgrasp.models.captioner.beam_ranker import rank  # it reads this module's backing
+
+    c = model.config
+    beams, detected = final_beams(model, inputs, detected)
+
+    def said(b: list[Caption], d: Regions | None) -> Caption:
+        if d is None or not c.region_check:
+            return b[0]
+        if c.beam_ranker is not None:
+            return rank(b, d, c.region_min_score, c.beam_ranker)
+        return choose(b, d, c.region_min_score, c.support_weight)
+
+    return [said(b, d) for b, d in zip(beams, detected)]

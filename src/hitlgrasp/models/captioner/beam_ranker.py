@@ -1,0 +1,76 @@
+"""A learnt choice among the captioner's final beams (beyond the paper).
+
+The region check's rule says the most probable beam that the detected regions bear out, weighed by the two
+named detections' scores. Some beam is right far more often than that beam is (docs/captioner.md), so a
+logistic regression, fitted on training images' beams to predict whether the sentence checker finds a beam
+right, reads what the robot itself sees of each beam: its log-probability and rank, whether it is readable
+and borne out, its relation, how many region pairs bear it out, and the best pair's detection scores,
+relative position, overlap and sizes. The robot says the beam with the highest predicted chance.
+``benchmarks/beam_ranker.py`` fits it and chooses its regularisation on val.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from torchvision.ops import box_iou
+
+from hitlgrasp.models.captioner.config import BeamRanker
+from hitlgrasp.models.captioner.model import Caption
+from hitlgrasp.models.captioner.region_check import backing
+from hitlgrasp.models.region_detector.model import Regions
+
+RELATIONS = ("left", "right", "on", "under")
+
+
+def beam_features(beam: Caption, rank: int, top: float, regions: Regions, min_score: float, width: int,
+                  height: int) -> list[float]:
+    """The BEAM_FEATURES numbers the ranker reads of one beam (``top``: the most probable beam's
+    log-probability; boxes in the ``width`` x ``height`` detector input)."""
+    found = backing(beam.text, regions, min_score)
+    values = [beam.log_probability, beam.log_probability - top, float(rank == 0), float(found.relation is not None),
+              float(bool(found.pairs)), *(float(found.relation == r) for r in RELATIONS), math.log1p(len(found.pairs))]
+    if not found.pairs:
+        return values + [0.0] * 10
+    s, o = max(found.pairs, key=lambda pair: float(found.scores[pair[0]] * found.scores[pair[1]]))
+    subject, obj = found.boxes[s], found.boxes[o]
+    dx = float((subject[0] + subject[2] - obj[0] - obj[2]) / 2 / width)
+    dy = float((subject[1] + subject[3] - obj[1] - obj[3]) / 2 / height)
+    area = width * height
+    overlaps = int((box_iou(found.boxes, subject[None])[:, 0] > 0.05).sum()) - 1
+    return values + [math.log(float(found.scores[s])), math.log(float(found.scores[o])), abs(dx), dy,
+                     float(box_iou(subject[None], obj[None])[0, 0]),
+                     math.log(float((subject[2] - subject[0]) * (subject[3] - subject[1])) / area + 1e-4),
+                     math.log(float((obj[2] - obj[0]) * (obj[3] - obj[1])) / area + 1e-4), math.log1p(overlaps),
+                     abs(dx) * float(found.relation in ("left", "right")),
+                     dy * float(found.relation in ("on", "under"))]
+
+
+def all_features(beams: list[Caption], regions: Regions, min_score: float, width: int, height: int
+                 ) -> list[list[float]]:
+    top = beams[0].log_probability
+    return [beam_features(b, k, top, regions, min_score, width, height) for k, b in enumerate(beams)]
+
+
+def rank(beams: list[Caption], regions: Regions, min_score: float, ranker: BeamRanker) -> Caption:
+    """The beam the ranker gives the highest chance of being right (the first of equals)."""
+    scores = [ranker.score(f) for f in all_features(beams, regions, min_score, ranker.width, ranker.height)]
+    return beams[max(range(len(beams)), key=lambda k: (scores[k], -k))]
+
+
+def fit(features: torch.Tensor, right: torch.Tensor, decay: float, width: int, height: int) -> BeamRanker:
+    """An L2-regularised logistic regression (L-BFGS) on standardised ``features`` (B, BEAM_FEATURES)."""
+    mean, scale = features.mean(0), features.std(0).clamp_min(1e-6)
+    x = torch.cat([(features - mean) / scale, torch.ones(len(features), 1)], 1)
+    w = torch.zeros(x.shape[1], requires_grad=True)
+    optimiser = torch.optim.LBFGS([w], max_iter=300)
+
+    def loss() -> torch.Tensor:
+        optimiser.zero_grad()
+        value = torch.nn.functional.binary_cross_entropy_with_logits(x @ w, right) + decay * (w[:-1] ** 2).sum()
+        value.backward()
+        return value
+
+    optimiser.step(loss)
+    return BeamRanker(width=width, height=height, mean=mean.tolist(), scale=scale.tolist(), weights=w.detach().tolist())
