@@ -20,6 +20,8 @@ from pathlib import Path
 
 import torch
 
+from hitlgrasp.evaluation.logistic import fit_logistic
+
 SIGNALS = ("caption_score", "grounding_score", "grasp_score", "graph_score")
 SHARES = (0.1, 0.2, 0.25, 0.3, 0.5)
 
@@ -43,20 +45,7 @@ def features(scene: dict) -> list[float]:
 
 def fit(rows: list[list[float]], targets: list[float], decay: float = 1e-2) -> torch.Tensor:
     """Logistic regression weights (bias last), L2-regularised, by L-BFGS."""
-    x = torch.tensor(rows)
-    x = torch.cat([x, torch.ones(len(rows), 1)], 1)
-    y = torch.tensor(targets)
-    w = torch.zeros(x.shape[1], requires_grad=True)
-    optimiser = torch.optim.LBFGS([w], max_iter=200)
-
-    def loss() -> torch.Tensor:
-        optimiser.zero_grad()
-        value = torch.nn.functional.binary_cross_entropy_with_logits(x @ w, y) + decay * (w[:-1] ** 2).sum()
-        value.backward()
-        return value
-
-    optimiser.step(loss)
-    return w.detach()
+    return fit_logistic(torch.tensor(rows), torch.tensor(targets), decay, max_iter=200)
 
 
 def cross_validated(scenes: list[dict], seed: int = 0) -> list[float]:

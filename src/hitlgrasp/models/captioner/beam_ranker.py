@@ -16,6 +16,7 @@ import math
 import torch
 from torchvision.ops import box_iou
 
+from hitlgrasp.evaluation.logistic import fit_logistic
 from hitlgrasp.models.captioner.config import BeamRanker
 from hitlgrasp.models.captioner.model import Caption
 from hitlgrasp.models.captioner.region_check import backing
@@ -62,15 +63,5 @@ def rank(beams: list[Caption], regions: Regions, min_score: float, ranker: BeamR
 def fit(features: torch.Tensor, right: torch.Tensor, decay: float, width: int, height: int) -> BeamRanker:
     """An L2-regularised logistic regression (L-BFGS) on standardised ``features`` (B, BEAM_FEATURES)."""
     mean, scale = features.mean(0), features.std(0).clamp_min(1e-6)
-    x = torch.cat([(features - mean) / scale, torch.ones(len(features), 1)], 1)
-    w = torch.zeros(x.shape[1], requires_grad=True)
-    optimiser = torch.optim.LBFGS([w], max_iter=300)
-
-    def loss() -> torch.Tensor:
-        optimiser.zero_grad()
-        value = torch.nn.functional.binary_cross_entropy_with_logits(x @ w, right) + decay * (w[:-1] ** 2).sum()
-        value.backward()
-        return value
-
-    optimiser.step(loss)
-    return BeamRanker(width=width, height=height, mean=mean.tolist(), scale=scale.tolist(), weights=w.detach().tolist())
+    w = fit_logistic((features - mean) / scale, right, decay)
+    return BeamRanker(width=width, height=height, mean=mean.tolist(), scale=scale.tolist(), weights=w.tolist())
