@@ -20,7 +20,7 @@ import torch
 
 from hitlgrasp.data.records import SceneRecords
 from hitlgrasp.evaluation.caption_eval import judge
-from hitlgrasp.models.captioner.beam_ranker import all_features, fit
+from hitlgrasp.models.captioner.beam_ranker import all_features, best_index, fit
 from hitlgrasp.models.captioner.config import BeamRanker
 from hitlgrasp.models.captioner.region_check import choose, final_beams
 from hitlgrasp.models.region_detector.inputs import region_inputs
@@ -50,10 +50,7 @@ def split_beams(parts: Parts, data: Path, split: str, limit: int | None) -> list
 
 def right_share(images: list[Image], ranker: BeamRanker | None) -> float:
     def pick(features: list[list[float]], rule: int) -> int:
-        if ranker is None:
-            return rule
-        scores = [ranker.score(f) for f in features]
-        return max(range(len(scores)), key=lambda k: (scores[k], -k))
+        return rule if ranker is None else best_index(ranker, features)
 
     return 100.0 * sum(right[pick(features, rule)] for features, rule, right in images) / len(images)
 

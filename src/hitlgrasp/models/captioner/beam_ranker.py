@@ -54,10 +54,16 @@ def all_features(beams: list[Caption], regions: Regions, min_score: float, width
     return [beam_features(b, k, top, regions, min_score, width, height) for k, b in enumerate(beams)]
 
 
+def best_index(ranker: BeamRanker, features: list[list[float]]) -> int:
+    """Which of the beams (their :func:`all_features`) the ranker gives the highest chance of being right;
+    the first of equals."""
+    scores = [ranker.score(f) for f in features]
+    return max(range(len(scores)), key=lambda k: (scores[k], -k))
+
+
 def rank(beams: list[Caption], regions: Regions, min_score: float, ranker: BeamRanker) -> Caption:
     """The beam the ranker gives the highest chance of being right (the first of equals)."""
-    scores = [ranker.score(f) for f in all_features(beams, regions, min_score, ranker.width, ranker.height)]
-    return beams[max(range(len(beams)), key=lambda k: (scores[k], -k))]
+    return beams[best_index(ranker, all_features(beams, regions, min_score, ranker.width, ranker.height))]
 
 
 def fit(features: torch.Tensor, right: torch.Tensor, decay: float, width: int, height: int) -> BeamRanker:
