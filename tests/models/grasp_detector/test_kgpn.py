@@ -38,3 +38,17 @@ def test_rpn_labels_follow_algorithm_1():
     target["k"] = torch.tensor([0.0, 0.0, 40.0, 40.0])
     labels, _ = rpn.assign_targets_to_anchors(anchors, [target])
     assert labels[0].tolist() == [1.0, 0.0]  # K-GPN: the grasp outside k becomes a negative
+
+
+def test_fusion_split_into_the_images_part_and_ks_part_is_the_same_map():
+    from hitlgrasp.models.grasp_detector.kgpn import KnowledgeFusion
+
+    torch.manual_seed(0)
+    z = torch.randn(2, 8, 5, 6)
+    k = [torch.tensor([8.0, 4.0, 40.0, 30.0]), None]
+    for use_k in (True, False):
+        fusion = KnowledgeFusion(8, use_k)
+        whole = fusion(z, k, 8, (48, 40))
+        split = fusion.with_k(fusion.visual_part(z), k, 8, (48, 40))
+        assert torch.allclose(whole, split, atol=1e-5)
+        assert whole.abs().sum() > 0

@@ -2,6 +2,7 @@ import pytest
 import torch
 
 from hitlgrasp.models.region_detector.cache import cached_regions
+from hitlgrasp.models.region_detector.config import RegionDetectorConfig
 from hitlgrasp.models.region_detector.inputs import input_size, region_inputs
 from hitlgrasp.models.region_detector.model import Regions
 
@@ -26,6 +27,7 @@ def test_regions_are_detected_once_then_read_from_the_cache(tmp_path):
 
     class Counting:
         calls = 0
+        config = RegionDetectorConfig()
 
         def eval(self):
             return self
@@ -41,6 +43,9 @@ def test_regions_are_detected_once_then_read_from_the_cache(tmp_path):
     image.write_bytes(b"xy")  # the image changed: detect again
     cached_regions(Counting(), "abc", [image], lambda idx: torch.zeros(len(idx), 3, 4, 4), progress=False)
     assert Counting.calls == 2
+    Counting.config = RegionDetectorConfig(rpn_post_nms_test=100)  # other settings, other regions: detect again
+    cached_regions(Counting(), "abc", [image], lambda idx: torch.zeros(len(idx), 3, 4, 4), progress=False)
+    assert Counting.calls == 3
 
 
 def test_the_cache_keeps_every_class_score_of_a_region(tmp_path):
@@ -49,6 +54,8 @@ def test_the_cache_keeps_every_class_score_of_a_region(tmp_path):
     scores = torch.tensor([[0.1, 0.7, 0.2]])
 
     class Scoring:
+        config = RegionDetectorConfig()
+
         def eval(self):
             return self
 

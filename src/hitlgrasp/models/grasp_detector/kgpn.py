@@ -11,6 +11,7 @@ import math
 
 import torch
 from torch import Tensor, nn
+from torch.nn import functional as F
 from torchvision.models.detection.anchor_utils import AnchorGenerator
 from torchvision.models.detection.rpn import RegionProposalNetwork, RPNHead
 
@@ -71,13 +72,16 @@ def knowledge_map(k_boxes: list[Tensor | None], height: int, width: int, stride:
 
 
 class KnowledgeFusion(nn.Module):
-    """Concatenate [visual | knowledge map] and mix them with a 3x3 conv; without k it is a plain conv."""
+    """Concatenate [visual | knowledge map] and mix them with a 3x3 conv; without k it is a plain conv.
+
+    The conv is linear in its input, so it splits into the image's part and k's part: a re-plan with
+    another k (:meth:`visual_part` once per image, then :meth:`with_k`) convolves only the 6 k channels."""
 
     def __init__(self, in_channels: int, use_k: bool):
         super().__init__()
         self.use_k = use_k
         extra = K_CHANNELS if use_k else 0
-        self.out_channels = in_channels
+        self.in_channels = self.out_channels = in_channels
         self.mix = nn.Sequential(nn.Conv2d(in_channels + extra, in_channels, 3, padding=1), nn.ReLU(inplace=True))
 
     def forward(self, z: Tensor, k_boxes: list[Tensor | None], stride: int, image_size: tuple[int, int]) -> Tensor:
@@ -85,6 +89,20 @@ class KnowledgeFusion(nn.Module):
             k = knowledge_map(k_boxes, z.shape[2], z.shape[3], stride, image_size, z.device)
             z = torch.cat([z, k], dim=1)
         return self.mix(z)
+
+    def visual_part(self, z: Tensor) -> Tensor:
+        """The conv of the visual channels alone, bias included (before the ReLU)."""
+        conv = self.mix[0]
+        return F.conv2d(z, conv.weight[:, :self.in_channels], conv.bias, padding=conv.padding)
+
+    def with_k(self, visual: Tensor, k_boxes: list[Tensor | None], stride: int, image_size: tuple[int, int]
+               ) -> Tensor:
+        """:meth:`forward` from :meth:`visual_part`: the same map, up to float rounding."""
+        if not self.use_k:
+            return F.relu(visual)
+        conv = self.mix[0]
+        k = knowledge_map(k_boxes, visual.shape[2], visual.shape[3], stride, image_size, visual.device)
+        return F.relu(visual + F.conv2d(k, conv.weight[:, self.in_channels:], padding=conv.padding))
 
 
 class KnowledgeGuidedRPN(RegionProposalNetwork):

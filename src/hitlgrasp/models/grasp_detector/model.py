@@ -86,18 +86,20 @@ class GraspDetector(nn.Module):
 
     @torch.no_grad()
     def image_features(self, images: Tensor) -> Tensor:
-        """The backbone's C4 map, before k is fused in: all that a re-plan with another k can reuse."""
-        return self.c4((images - self.mean) / self.std)
+        """The backbone's C4 map through the image's half of the fusion conv, before k is fused in: all that
+        a re-plan with another k can reuse (:meth:`KnowledgeFusion.visual_part`)."""
+        return self.fusion.visual_part(self.c4((images - self.mean) / self.std))
 
     @torch.no_grad()
-    def predict_from_features(self, z: Tensor, image_size: tuple[int, int], k_boxes: list[Tensor | None] | None = None,
-                              top: int | None = None) -> list[list[GraspPrediction]]:
+    def predict_from_features(self, visual: Tensor, image_size: tuple[int, int],
+                              k_boxes: list[Tensor | None] | None = None, top: int | None = None
+                              ) -> list[list[GraspPrediction]]:
         """:meth:`predict` from :meth:`image_features` of images of ``image_size`` (height, width): a
-        correction's re-plan costs the fusion with the new k and the two heads, not the backbone."""
-        k_list = self._k(k_boxes, len(z))
+        correction's re-plan costs k's part of the fusion and the two heads, not the backbone."""
+        k_list = self._k(k_boxes, len(visual))
         height, width = image_size
-        fused = self.fusion(z, k_list, self.c4.stride, (width, height))
-        image_list = ImageList(z.new_zeros(len(z), 3, height, width), [(height, width)] * len(z))
+        fused = self.fusion.with_k(visual, k_list, self.c4.stride, (width, height))
+        image_list = ImageList(visual.new_zeros(len(visual), 3, height, width), [(height, width)] * len(visual))
         return self._ranked(image_list, fused, k_list, None, width, top)
 
     @torch.no_grad()

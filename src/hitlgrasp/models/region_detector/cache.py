@@ -1,7 +1,7 @@
 """The region detector's regions of a whole split, detected once and cached on disk.
 
 Detecting is the slow part of reading an image, so the regions of a split are cached, keyed by the
-detector's weights and the images' files: every captioner and scene-graph training run and evaluation on
+detector's weights, its settings and the images' files: every captioner and scene-graph training run and evaluation on
 that split reads them once.
 """
 
@@ -34,6 +34,12 @@ def cache_dir() -> Path:
     """``$HITLGRASP_CACHE/regions``, or ``~/.cache/hitlgrasp/regions``."""
     base = os.environ.get("HITLGRASP_CACHE") or Path.home() / ".cache" / "hitlgrasp"
     return Path(base) / "regions"
+
+
+def settings_key(detector: RegionDetector) -> str:
+    """Changes with any of the detector's settings (proposal counts, thresholds, crop weight), which change
+    its regions without changing its weights."""
+    return hashlib.sha256(detector.config.model_dump_json().encode()).hexdigest()
 
 
 def images_key(paths: list[Path]) -> str:
@@ -72,7 +78,8 @@ def cached_regions(detector: RegionDetector, detector_sha: str, image_paths: lis
     ``variant`` names what it does to them beyond reading (such as mirroring), so that it has its own key."""
     from tqdm import tqdm
 
-    key = f"v{CACHE_VERSION}-{detector_sha[:16]}-{images_key(image_paths)[:24]}{'-' + variant if variant else ''}"
+    key = (f"v{CACHE_VERSION}-{detector_sha[:16]}-{settings_key(detector)[:8]}-{images_key(image_paths)[:24]}"
+           f"{'-' + variant if variant else ''}")
     path = cache_dir() / f"{key}.pt"
     if path.exists():
         try:
