@@ -108,3 +108,5 @@ def test_the_graph_signal_reads_the_scene_graphs_graspability_of_the_chosen_obje
     own = planner.scene_text(scene, "bert")
     asked = planner.ask(scene, lambda e: None, AskPolicy("graph", 1.01))
     assert asked.asked and asked.confidence == pytest.approx(planner.graph_score(scene, own.box))
+    both = planner.ask(scene, lambda e: None, AskPolicy("grasp_graph", 1.01))
+    assert both.confidence == pytest.approx(own.top_grasp_score * planner.graph_score(scene, own.box))

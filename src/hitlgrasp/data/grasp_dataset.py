@@ -24,6 +24,7 @@ class GraspSample:
     collision_free: torch.Tensor  # (M,) bool
     grasps: list[Grasp]  # ground truth, in the same order as targets
     scene: Scene
+    flipped: bool = False  # the mirror image of the scene (a training copy)
 
     def class_name(self, position: int) -> str:
         """Class of the object at ``position`` (into object_*)."""
@@ -62,6 +63,7 @@ def grasp_sample(record: SceneRecord, width: int, height: int, flip: bool = Fals
         collision_free=torch.tensor([record.is_collision_free(o.index) for o in scene.objects], dtype=torch.bool),
         grasps=view.grasps,
         scene=scene,
+        flipped=flip,
     )
 
 

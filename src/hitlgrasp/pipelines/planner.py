@@ -24,7 +24,7 @@ from hitlgrasp.models.grasp_detector.model import GraspPrediction
 from hitlgrasp.models.grounding.inference import grounding_threshold
 from hitlgrasp.models.grounding.region_choice import RegionTable
 from hitlgrasp.models.scene_graph.inference import graspability_of, graspable_nodes
-from hitlgrasp.pipelines.ask import AskPolicy
+from hitlgrasp.pipelines.ask import GRAPH_SIGNALS, AskPolicy
 from hitlgrasp.pipelines.features import SceneFeatures
 from hitlgrasp.pipelines.parts import Parts
 
@@ -65,7 +65,8 @@ class Plan:
         """The plan's confidence as one of :data:`SIGNALS` says it."""
         caption, grounding = self.explanation_score or 0.0, self.grounding_score or 0.0
         return {"product": caption * grounding * self.top_grasp_score, "caption": caption, "grounding": grounding,
-                "grasp": self.top_grasp_score, "graph": self.graph_score or 0.0}[name]
+                "grasp": self.top_grasp_score, "graph": self.graph_score or 0.0,
+                "grasp_graph": self.top_grasp_score * (self.graph_score or 0.0)}[name]
 
 
 class Planner:
@@ -170,7 +171,7 @@ class Planner:
         threshold; the plan's ``confidence`` is that signal."""
         own = self.scene_text(scene, encoder)
         name = f"SceneText-Ask-{encoder_name(encoder)}"
-        if policy.signal == "graph":
+        if policy.signal in GRAPH_SIGNALS:
             own.graph_score = self.graph_score(scene, own.box)
         confidence = own.signal(policy.signal)
         if confidence >= policy.threshold:

@@ -29,3 +29,30 @@ def test_validation_scores_as_many_images_as_configured(monkeypatch):
         task = GraspTask(config, data)
         task.validate(task.build_model())
     assert seen == [3, len(data)]
+
+
+def test_k_from_regions_hands_the_detectors_box_and_keeps_the_labelled_one_for_algorithm_1():
+    data = GraspDataset(SAMPLE_SIM, None, 96, 72, flip=True)
+    sample = next(data[i] for i in range(len(data)) if data[i].flipped and data[i].free_positions_with_grasps())
+    near = {(sample.image_id, True): sample.object_boxes + torch.tensor([1.0, -1.0, 1.0, 1.0])}
+    generator = torch.Generator().manual_seed(0)
+    plain = GraspTask(tiny_run(), None, near)  # share 0: the labelled box, whatever the regions
+    targets, k = plain._with_k(sample, generator)
+    assert "k_truth" not in targets and any(torch.equal(k, b) for b in sample.object_boxes)
+    task = GraspTask(tiny_run(train={"k_from_regions": 1.0}), None, near)
+    targets, k = task._with_k(sample, generator)
+    truth = targets["k_truth"]
+    assert any(torch.equal(truth, b) for b in sample.object_boxes)
+    assert torch.allclose(k, truth + torch.tensor([1.0, -1.0, 1.0, 1.0]))
+    far = {(sample.image_id, True): torch.tensor([[0.0, 0.0, 2.0, 2.0]])}  # no region overlaps: labelled box
+    targets, k = GraspTask(tiny_run(train={"k_from_regions": 1.0}), None, far)._with_k(sample, generator)
+    assert "k_truth" not in targets
+    losses = task.batch_loss(task.build_model(), [sample], generator)
+    assert all(torch.isfinite(v) for v in losses.values())
+
+
+def test_detected_box_is_the_best_overlap_above_the_bar():
+    k = torch.tensor([10.0, 10.0, 30.0, 30.0])
+    regions = torch.tensor([[0.0, 0.0, 5.0, 5.0], [11.0, 10.0, 31.0, 30.0], [10.0, 10.0, 20.0, 30.0]])
+    assert torch.equal(training.detected_box(regions, k), regions[1])
+    assert training.detected_box(regions[:1], k) is None and training.detected_box(None, k) is None

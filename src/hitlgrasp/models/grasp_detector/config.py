@@ -56,6 +56,10 @@ class GraspTrainSettings(TrainSettings):
     # the k drawn in training: a collision-free object with grasps ("free"), or any object with grasps ("any")
     train_k: Literal["free", "any"] = "free"
     validation_images: Count | None = 100  # val images scored at each validation to keep "best" (None: all)
+    # share of training images whose k is the region detector's box of the chosen object (the region that
+    # overlaps it most, if by IoU >= 0.5), as the pipelines hand K-GPN, instead of its labelled box
+    k_from_regions: Annotated[float, Field(ge=0, le=1)] = 0.0
+    k_detector: str = "weights/region_detector"  # the region detector those boxes come from
 
 
 class GraspEvalSettings(Section):

@@ -42,8 +42,9 @@ def positives_inside_k(positive: Tensor, boxes: Tensor, matched: Tensor, target:
                        threshold: float) -> Tensor:
     """Algorithm 1's second condition, for both stages: of the ``positive`` boxes (a bool mask), those whose
     rectangle, turned to its matched ground truth's angle, lies more than ``threshold`` inside k. Without a k
-    in ``target`` every positive stays."""
-    k = target.get("k")
+    in ``target`` every positive stays. The object's labelled box (``k_truth``) decides, where training
+    hands the model another box of it as k."""
+    k = target.get("k_truth", target.get("k"))
     if k is None or not positive.any():
         return positive
     idx = torch.nonzero(positive).squeeze(1)

@@ -70,6 +70,7 @@ class GraspDetector(nn.Module):
                 entry["k"] = k
             else:
                 entry.pop("k", None)
+                entry.pop("k_truth", None)
             rpn_targets.append(entry)
         image_list, fused = self._features(images, k_list)
         self.rpn.train()

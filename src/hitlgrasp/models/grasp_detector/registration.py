@@ -20,11 +20,12 @@ def training(config: GraspRunConfig, data: Path) -> tuple[Any, Any]:
     """The task (validating on val) and the train split with mirrored copies."""
     from hitlgrasp.data.grasp_dataset import GraspDataset
     from hitlgrasp.data.records import checked_train_and_val
-    from hitlgrasp.models.grasp_detector.training import GraspTask
+    from hitlgrasp.models.grasp_detector.training import GraspTask, training_region_boxes
 
     m = config.model
     train_set, val_set = checked_train_and_val(GraspDataset, data, m.width, m.height)
-    return GraspTask(config, val_set), train_set
+    regions = training_region_boxes(data, config) if m.use_k and config.train.k_from_regions else None
+    return GraspTask(config, val_set, regions), train_set
 
 
 def eval_options() -> list[Any]:

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import torch
 from torch import Tensor, nn
+from torchvision.ops import box_iou
 from torchvision.transforms.v2 import ColorJitter
 
 from hitlgrasp.data.grasp_dataset import GraspDataset, GraspSample
@@ -12,6 +15,8 @@ from hitlgrasp.evaluation.grasp_eval import evaluate_grasps
 from hitlgrasp.models.grasp_detector.config import GraspRunConfig
 from hitlgrasp.models.grasp_detector.model import GraspDetector
 from hitlgrasp.structures.scene import CLASSES
+
+RegionBoxes = dict[tuple[str, bool], Tensor]  # (image id, mirrored) -> the region detector's boxes, K-GPN pixels
 
 
 def choose_k(sample: GraspSample, generator: torch.Generator, among: str = "free") -> int | None:
@@ -34,13 +39,35 @@ def with_k(sample: GraspSample, position: int | None) -> tuple[dict[str, Tensor]
     return {**sample.targets, "k_class": k_class}, sample.object_boxes[position]
 
 
+def detected_box(regions: Tensor | None, k: Tensor, min_iou: float = 0.5) -> Tensor | None:
+    """Of a region detector's boxes, the one that overlaps the labelled box ``k`` most, if by ``min_iou``."""
+    if regions is None or not len(regions):
+        return None
+    overlap = box_iou(regions, k[None].to(regions))[:, 0]
+    best = int(overlap.argmax())
+    return regions[best] if float(overlap[best]) >= min_iou else None
+
+
+def training_region_boxes(data: Path, config: GraspRunConfig) -> RegionBoxes:
+    """The region detector's boxes (``train.k_detector``) of every training image and its mirror image, in
+    K-GPN's input pixels; detected once and cached (region_detector/cache.py)."""
+    from hitlgrasp.models.region_detector.cache import load_detector, split_regions
+
+    detector, sha = load_detector(config.train.k_detector)
+    c, m = detector.config, config.model
+    scale = torch.tensor([m.width / c.width, m.height / c.height] * 2)
+    return {(record.image_id, mirrored): regions.boxes.float() * scale
+            for mirrored in (False, True)
+            for record, regions in split_regions(data, "train", detector, sha, mirrored=mirrored)}
+
+
 class GraspTask(TrainingTask):
     name = "grasp"
     metric = "R@1"
 
-    def __init__(self, config: GraspRunConfig, val_set: GraspDataset | None):
+    def __init__(self, config: GraspRunConfig, val_set: GraspDataset | None, region_boxes: RegionBoxes | None = None):
         super().__init__(config)
-        self.val_set = val_set
+        self.val_set, self.region_boxes = val_set, region_boxes
         j = config.train.colour_jitter
         self.jitter = ColorJitter(brightness=j, contrast=j, saturation=j) if j else None
 
@@ -51,8 +78,20 @@ class GraspTask(TrainingTask):
         images = torch.stack([self.jitter(s.image) if self.jitter else s.image for s in batch])
         if not self.config.model.use_k:
             return model(images, [s.targets for s in batch], None, generator)
-        targets, ks = zip(*(with_k(s, choose_k(s, generator, self.config.train.train_k)) for s in batch))
+        targets, ks = zip(*(self._with_k(s, generator) for s in batch))
         return model(images, list(targets), list(ks), generator)
+
+    def _with_k(self, sample: GraspSample, generator: torch.Generator) -> tuple[dict[str, Tensor], Tensor | None]:
+        """:func:`with_k`; with ``train.k_from_regions`` that share of the images get the region detector's
+        box of the chosen object as k, the labelled box staying in the targets (``k_truth``) for Algorithm 1."""
+        targets, k = with_k(sample, choose_k(sample, generator, self.config.train.train_k))
+        share = self.config.train.k_from_regions
+        if k is None or not share or self.region_boxes is None:
+            return targets, k
+        if float(torch.rand((), generator=generator)) >= share:
+            return targets, k
+        found = detected_box(self.region_boxes.get((sample.image_id, sample.flipped)), k)
+        return (targets, k) if found is None else ({**targets, "k_truth": k}, found)
 
     def validate(self, model: nn.Module) -> dict[str, float]:
         """K-GPN: oracle R@1. End2End: R@1 on any collision-free object, since which object the test
