@@ -35,8 +35,9 @@ def main() -> None:
     with torch.inference_mode():
         for i in range(min(args.limit, len(records))):
             record = records[i]
-            image = image_tensor(record.load_image(), c.width, c.height)[None]
-            sx, sy = c.width / record.load_image().width, c.height / record.load_image().height
+            picture = record.load_image()
+            image = image_tensor(picture, c.width, c.height)[None]
+            sx, sy = c.width / picture.width, c.height / picture.height
             x1, y1, x2, y2 = record.scene.objects[0].box
             k = [torch.tensor([x1 * sx, y1 * sy, x2 * sx, y2 * sy])]
             z = model.c4((image - model.mean) / model.std)
