@@ -7,27 +7,45 @@ whose chosen beam is right, for the committed rule and for each fit (the trainin
 it). With ``--write FILE`` it writes the best fit on val as JSON, for
 ``hitlgrasp export weights/captioner --out weights/captioner --set model.beam_ranker="$(cat FILE)" --force``.
 
-    .venv/bin/python benchmarks/beam_ranker.py --data data/sim [--train-images 900] [--write FILE]
+``--label graspable`` fits and chooses on a stricter notion of right: the sentence is true, and one of the
+subjects it holds for is collision-free *and* has labelled grasps (an object partly out of view may have
+none), which is what a robot that goes on to grasp needs. Both shares are printed for every choice.
+
+    .venv/bin/python benchmarks/beam_ranker.py --data data/sim [--train-images 900] [--label right|graspable]
+        [--write FILE]
 """
 
 from __future__ import annotations
 
 import argparse
+import itertools
 import math
 from pathlib import Path
 
 import torch
 
-from hitlgrasp.data.records import SceneRecords
+from hitlgrasp.data.records import SceneRecord, SceneRecords
 from hitlgrasp.evaluation.caption_eval import judge
+from hitlgrasp.language.checker import DescriptionError, check_description
 from hitlgrasp.models.captioner.beam_ranker import all_features, best_index, fit
-from hitlgrasp.models.captioner.config import BeamRanker
+from hitlgrasp.models.captioner.config import RANKER_SIZES, BeamRanker
 from hitlgrasp.models.captioner.region_check import choose, final_beams
 from hitlgrasp.models.region_detector.inputs import region_inputs
 from hitlgrasp.pipelines.parts import Parts
 
 DECAYS = (1e-4, 1e-3, 1e-2)
-Image = tuple[list[list[float]], int, list[bool]]  # each beam's features, the committed rule's pick, each beam right
+# each beam's features, the committed rule's pick, each beam right, each beam right with a graspable subject
+Image = tuple[list[list[float]], int, list[bool], list[bool]]
+
+
+def graspable_right(text: str, record: SceneRecord) -> bool:
+    """True in the scene for some subject that is collision-free and has labelled grasps."""
+    try:
+        result = check_description(text, record.scene, record.lvmrd.graph)
+    except DescriptionError:
+        return False
+    graspable = set(record.free_objects_with_grasps())
+    return any(s in graspable for s in result.subject_indices)
 
 
 def split_beams(parts: Parts, data: Path, split: str, limit: int | None) -> list[Image]:
@@ -44,15 +62,20 @@ def split_beams(parts: Parts, data: Path, split: str, limit: int | None) -> list
             rule = choose(beams, read, c.region_min_score, c.support_weight)
             picked = next(k for k, b in enumerate(beams) if b is rule)
             images.append((all_features(beams, read, c.region_min_score, d.width, d.height), picked,
-                           [judge(b.text, record)[0] for b in beams]))
+                           [judge(b.text, record)[0] for b in beams], [graspable_right(b.text, record) for b in beams]))
     return images
 
 
-def right_share(images: list[Image], ranker: BeamRanker | None) -> float:
+def right_share(images: list[Image], ranker: BeamRanker | None, label: int = 2) -> float:
+    """Percent of images whose chosen beam is right (``label`` 2) or right with a graspable subject (3)."""
     def pick(features: list[list[float]], rule: int) -> int:
         return rule if ranker is None else best_index(ranker, features)
 
-    return 100.0 * sum(right[pick(features, rule)] for features, rule, right in images) / len(images)
+    return 100.0 * sum(image[label][pick(image[0], image[1])] for image in images) / len(images)
+
+
+def shares(images: list[Image], ranker: BeamRanker | None) -> str:
+    return f"{right_share(images, ranker, 2):.1f}% right, {right_share(images, ranker, 3):.1f}% graspable"
 
 
 def main() -> None:
@@ -61,22 +84,31 @@ def main() -> None:
     parser.add_argument("--train-images", type=int, default=900)
     parser.add_argument("--val-images", type=int, default=None)
     parser.add_argument("--write", type=Path, default=None, help="write the best fit on val here (JSON)")
+    parser.add_argument("--label", choices=("right", "graspable"), default="right",
+                        help="what the ranker learns to predict and is chosen by on val")
     args = parser.parse_args()
+    label = 2 if args.label == "right" else 3
     parts = Parts()
     d = parts.explainer().detector.config
     train = split_beams(parts, args.data, "train", args.train_images)
     val = split_beams(parts, args.data, "val", args.val_images)
-    x = torch.tensor([f for features, _, _ in train for f in features])
-    y = torch.tensor([float(ok) for _, _, right in train for ok in right])
+    x = torch.tensor([f for image in train for f in image[0]])
     print(f"{len(train)} training images, {len(val)} val images; some beam right on val: "
-          f"{100.0 * sum(any(right) for _, _, right in val) / len(val):.1f}%")
-    print(f"committed rule: val {right_share(val, None):.1f}% right (training images {right_share(train, None):.1f}%)")
+          f"{100.0 * sum(any(image[2]) for image in val) / len(val):.1f}%, graspable "
+          f"{100.0 * sum(any(image[3]) for image in val) / len(val):.1f}%")
+    print(f"committed rule: val {shares(val, None)} (training images {shares(train, None)})")
+    committed = parts.explainer().captioner.config.beam_ranker
+    if committed is not None:
+        print(f"committed ranker: val {shares(val, committed)} (training images {shares(train, committed)})")
     best, best_share = None, -math.inf
-    for decay in DECAYS:
-        ranker = fit(x, y, decay, d.width, d.height)
-        share = right_share(val, ranker)
-        print(f"logistic, decay {decay:g}: val {share:.1f}% right (training images {right_share(train, ranker):.1f}%)")
-        if share > best_share:
+    for (fitted_on, column), size, decay in itertools.product((("right", 2), ("graspable", 3)), RANKER_SIZES[1:],
+                                                              DECAYS):
+        y = torch.tensor([float(ok) for image in train for ok in image[column]])
+        ranker = fit(x[:, :size], y, decay, d.width, d.height)
+        print(f"logistic fitted on {fitted_on}, {size} features, decay {decay:g}: val {shares(val, ranker)} "
+              f"(training images {shares(train, ranker)})")
+        share = right_share(val, ranker, label)
+        if column == label and share > best_share:
             best, best_share = ranker, share
     if args.write and best is not None:
         args.write.write_text(best.model_dump_json())

@@ -1,3 +1,5 @@
+import math
+
 import pydantic
 import pytest
 import torch
@@ -29,13 +31,35 @@ def test_every_beam_has_the_same_features_whether_borne_out_or_not():
     assert rows[1][4] == 1.0 and rows[0][4] == 0.0 and rows[2][4] == 0.0  # only "left of" is borne out
     assert rows[1][2] == 0.0 and rows[0][2] == 1.0  # the most probable beam is marked
     unreadable = beam_features(Caption("apple apple", -0.1), 0, -0.1, SCENE, 0.3, 320, 240)
-    assert unreadable[3] == 0.0 and unreadable[-10:] == [0.0] * 10
+    assert unreadable[3] == 0.0 and unreadable[-43:] == [0.0] * 43
 
 
 def test_the_ranker_says_the_beam_it_rates_best_and_ties_go_to_the_more_probable():
     assert rank(BEAMS, SCENE, 0.3, ranker_reading(4, 1.0)) is BEAMS[1]  # prefers a borne-out beam
     assert rank(BEAMS, SCENE, 0.3, ranker_reading(0, 1.0)) is BEAMS[0]  # prefers probability
     assert rank(BEAMS, SCENE, 0.3, ranker_reading(0, 0.0)) is BEAMS[0]  # all equal: the first
+
+
+def test_the_subject_near_the_image_edge_is_a_feature():
+    near = Regions(torch.tensor([[0.0, 10, 40, 40], [100, 10, 140, 50]]), SCENE.labels[:2], SCENE.scores[:2],
+                   torch.zeros(2, 0))
+    row = beam_features(BEAMS[1], 1, -0.5, near, 0.3, 320, 240)
+    assert row[20:22] == [1.0, 0.0]  # the apple's box starts at x = 0
+    inside = all_features(BEAMS, SCENE, 0.3, 320, 240)[1]
+    assert inside[20] == 0.0 and inside[21] == pytest.approx(math.log1p(10.0))
+
+
+def test_the_subject_class_is_a_feature_even_when_no_region_bears_the_sentence_out():
+    rows = all_features(BEAMS, SCENE, 0.3, 320, 240)
+    assert rows[1][22 + CLASSES.index("apple")] == 1.0 and sum(rows[1][22:53]) == 1.0
+    assert rows[2][22 + CLASSES.index("tape")] == 1.0  # no tape is detected
+
+
+def test_a_ranker_fitted_on_fewer_features_reads_the_first_ones():
+    old = BeamRanker(width=320, height=240, mean=[0.0] * 20, scale=[1.0] * 20, weights=[1.0] + [0.0] * 20)
+    assert old.score(all_features(BEAMS, SCENE, 0.3, 320, 240)[0]) == -0.5  # the log-probability alone
+    with pytest.raises(ValueError):
+        ranker_reading(0, 1.0).score([0.0] * 20)
 
 
 def test_a_ranker_of_the_wrong_size_is_refused():

@@ -3,9 +3,12 @@
 The region check's rule says the most probable beam that the detected regions bear out, weighed by the two
 named detections' scores. Some beam is right far more often than that beam is (docs/captioner.md), so a
 logistic regression, fitted on training images' beams to predict whether the sentence checker finds a beam
-right, reads what the robot itself sees of each beam: its log-probability and rank, whether it is readable
+right (the committed one: right with a subject that has labelled grasps, `benchmarks/beam_ranker.py --label
+graspable`), reads what the robot itself sees of each beam: its log-probability and rank, whether it is readable
 and borne out, its relation, how many region pairs bear it out, and the best pair's detection scores,
-relative position, overlap and sizes. The robot says the beam with the highest predicted chance.
+relative position, overlap and sizes, how near the subject's box comes to the image's edge (an object
+partly out of view is one the robot may not be able to grasp), and the subject's class. The robot says the
+beam with the highest predicted chance.
 ``benchmarks/beam_ranker.py`` fits it and chooses its regularisation on val.
 """
 
@@ -17,10 +20,12 @@ import torch
 from torchvision.ops import box_iou
 
 from hitlgrasp.evaluation.logistic import fit_logistic
+from hitlgrasp.language.checker import DescriptionError, parse_description
 from hitlgrasp.models.captioner.config import BeamRanker
 from hitlgrasp.models.captioner.model import Caption
 from hitlgrasp.models.captioner.region_check import backing
 from hitlgrasp.models.region_detector.model import Regions
+from hitlgrasp.structures.scene import CLASSES
 
 RELATIONS = ("left", "right", "on", "under")
 
@@ -30,10 +35,11 @@ def beam_features(beam: Caption, rank: int, top: float, regions: Regions, min_sc
     """The BEAM_FEATURES numbers the ranker reads of one beam (``top``: the most probable beam's
     log-probability; boxes in the ``width`` x ``height`` detector input)."""
     found = backing(beam.text, regions, min_score)
+    classes = subject_class(beam.text)
     values = [beam.log_probability, beam.log_probability - top, float(rank == 0), float(found.relation is not None),
               float(bool(found.pairs)), *(float(found.relation == r) for r in RELATIONS), math.log1p(len(found.pairs))]
     if not found.pairs:
-        return values + [0.0] * 10
+        return values + [0.0] * 12 + classes
     s, o = max(found.pairs, key=lambda pair: float(found.scores[pair[0]] * found.scores[pair[1]]))
     subject, obj = found.boxes[s], found.boxes[o]
     dx = float((subject[0] + subject[2] - obj[0] - obj[2]) / 2 / width)
@@ -45,7 +51,25 @@ def beam_features(beam: Caption, rank: int, top: float, regions: Regions, min_sc
                      math.log(float((subject[2] - subject[0]) * (subject[3] - subject[1])) / area + 1e-4),
                      math.log(float((obj[2] - obj[0]) * (obj[3] - obj[1])) / area + 1e-4), math.log1p(overlaps),
                      abs(dx) * float(found.relation in ("left", "right")),
-                     dy * float(found.relation in ("on", "under"))]
+                     dy * float(found.relation in ("on", "under")), *border_features(subject, width, height),
+                     *classes]
+
+
+def subject_class(text: str) -> list[float]:
+    """One-hot of the sentence's subject class (all 0 when it cannot be read)."""
+    onehot = [0.0] * len(CLASSES)
+    try:
+        onehot[CLASSES.index(parse_description(text).subject)] = 1.0
+    except DescriptionError:
+        pass
+    return onehot
+
+
+def border_features(box: torch.Tensor, width: int, height: int) -> list[float]:
+    """Whether a box touches the image's edge (within 2 pixels), and the log of its distance to it in pixels."""
+    x1, y1, x2, y2 = (float(v) for v in box)
+    edge = max(0.0, min(x1, y1, width - x2, height - y2))
+    return [float(edge <= 2.0), math.log1p(edge)]
 
 
 def all_features(beams: list[Caption], regions: Regions, min_score: float, width: int, height: int
@@ -68,6 +92,7 @@ def rank(beams: list[Caption], regions: Regions, min_score: float, ranker: BeamR
 
 def fit(features: torch.Tensor, right: torch.Tensor, decay: float, width: int, height: int) -> BeamRanker:
     """An L2-regularised logistic regression (L-BFGS) on standardised ``features`` (B, BEAM_FEATURES)."""
-    mean, scale = features.mean(0), features.std(0).clamp_min(1e-6)
+    # a floor on the scale: a class that is rarely a subject in training must not blow up on a new image
+    mean, scale = features.mean(0), features.std(0).clamp_min(0.01)
     w = fit_logistic((features - mean) / scale, right, decay)
     return BeamRanker(width=width, height=height, mean=mean.tolist(), scale=scale.tolist(), weights=w.tolist())

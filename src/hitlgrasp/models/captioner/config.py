@@ -11,7 +11,10 @@ from hitlgrasp.engine.settings import TrainSettings
 
 Count = Annotated[int, Field(ge=1)]
 Unit = Annotated[float, Field(ge=0, lt=1)]
-BEAM_FEATURES = 20  # what beam_ranker.beam_features reads of one beam
+BEAM_FEATURES = 53  # what beam_ranker.beam_features reads of one beam
+# a ranker reads the first N of them (features are only ever appended): 20 before the image-edge features,
+# 22 before the subject's class
+RANKER_SIZES = (20, 22, BEAM_FEATURES)
 
 
 class BeamRanker(Section):
@@ -25,14 +28,17 @@ class BeamRanker(Section):
 
     @model_validator(mode="after")
     def _sizes_agree(self) -> BeamRanker:
-        if not (len(self.mean) == len(self.scale) == BEAM_FEATURES and len(self.weights) == BEAM_FEATURES + 1):
-            raise ValueError(f"a beam ranker has {BEAM_FEATURES} means and scales and {BEAM_FEATURES + 1} weights")
+        n = len(self.mean)
+        if not (n in RANKER_SIZES and len(self.scale) == n and len(self.weights) == n + 1):
+            raise ValueError(f"a beam ranker has N means and scales and N + 1 weights, N one of {RANKER_SIZES}")
         if min(self.scale) <= 0:
             raise ValueError("a beam ranker's scales are positive")
         return self
 
     def score(self, features: list[float]) -> float:
-        """The predicted log-odds that the beam is right."""
+        """The predicted log-odds that the beam is right, from the first of ``features`` that it was fitted on."""
+        if len(features) < len(self.mean):
+            raise ValueError(f"this ranker reads {len(self.mean)} features of a beam, not {len(features)}")
         standard = [(f - m) / s for f, m, s in zip(features, self.mean, self.scale)]
         return sum(w * x for w, x in zip(self.weights, standard)) + self.weights[-1]
 
