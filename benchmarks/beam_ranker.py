@@ -84,14 +84,22 @@ def main() -> None:
     parser.add_argument("--train-images", type=int, default=900)
     parser.add_argument("--val-images", type=int, default=None)
     parser.add_argument("--write", type=Path, default=None, help="write the best fit on val here (JSON)")
+    parser.add_argument("--beams", type=Path, default=None,
+                        help="keep the decoded beams' features here (torch.save) and read them back on the next "
+                             "run, which must use the same captioner and options")
     parser.add_argument("--label", choices=("right", "graspable"), default="right",
                         help="what the ranker learns to predict and is chosen by on val")
     args = parser.parse_args()
     label = 2 if args.label == "right" else 3
     parts = Parts()
     d = parts.explainer().detector.config
-    train = split_beams(parts, args.data, "train", args.train_images)
-    val = split_beams(parts, args.data, "val", args.val_images)
+    if args.beams is not None and args.beams.exists():
+        train, val = torch.load(args.beams)
+    else:
+        train = split_beams(parts, args.data, "train", args.train_images)
+        val = split_beams(parts, args.data, "val", args.val_images)
+        if args.beams is not None:
+            torch.save((train, val), args.beams)
     x = torch.tensor([f for image in train for f in image[0]])
     print(f"{len(train)} training images, {len(val)} val images; some beam right on val: "
           f"{100.0 * sum(any(image[2]) for image in val) / len(val):.1f}%, graspable "
