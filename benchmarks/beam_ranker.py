@@ -12,7 +12,7 @@ subjects it holds for is collision-free *and* has labelled grasps (an object par
 none), which is what a robot that goes on to grasp needs. Both shares are printed for every choice.
 
     .venv/bin/python benchmarks/beam_ranker.py --data data/sim [--train-images 900] [--label right|graspable]
-        [--write FILE]
+        [--beams FILE.pt] [--write FILE]
 """
 
 from __future__ import annotations
