@@ -24,9 +24,8 @@ from pathlib import Path
 
 import torch
 
-from hitlgrasp.data.records import SceneRecord, SceneRecords
-from hitlgrasp.evaluation.caption_eval import judge
-from hitlgrasp.language.checker import DescriptionError, check_description
+from hitlgrasp.data.records import SceneRecords
+from hitlgrasp.evaluation.caption_eval import graspable_right, judge
 from hitlgrasp.models.captioner.beam_ranker import all_features, best_index, fit
 from hitlgrasp.models.captioner.config import RANKER_SIZES, BeamRanker
 from hitlgrasp.models.captioner.region_check import choose, final_beams
@@ -36,16 +35,6 @@ from hitlgrasp.pipelines.parts import Parts
 DECAYS = (1e-4, 1e-3, 1e-2)
 # each beam's features, the committed rule's pick, each beam right, each beam right with a graspable subject
 Image = tuple[list[list[float]], int, list[bool], list[bool]]
-
-
-def graspable_right(text: str, record: SceneRecord) -> bool:
-    """True in the scene for some subject that is collision-free and has labelled grasps."""
-    try:
-        result = check_description(text, record.scene, record.lvmrd.graph)
-    except DescriptionError:
-        return False
-    graspable = set(record.free_objects_with_grasps())
-    return any(s in graspable for s in result.subject_indices)
 
 
 def split_beams(parts: Parts, data: Path, split: str, limit: int | None) -> list[Image]:

@@ -26,6 +26,17 @@ def judge(text: str, record: SceneRecord) -> tuple[bool, bool]:
     return result.true and result.subject_collision_free, subject_is_free(text, record.scene, record.lvmrd.graph)
 
 
+def graspable_right(text: str, record: SceneRecord) -> bool:
+    """True in the scene for some subject that is collision-free and has labelled grasps: an explanation the
+    robot can act on (the checker's verdict asks only that the subject be collision-free)."""
+    try:
+        result = check_description(text, record.scene, record.lvmrd.graph)
+    except DescriptionError:
+        return False
+    graspable = set(record.free_objects_with_grasps())
+    return any(s in graspable for s in result.subject_indices)
+
+
 def caption_metrics(predictions: Iterable[tuple[SceneRecord, str, list[str]]]) -> dict[str, float]:
     """Percentages over (record, generated sentence, reference sentences) triples; CIDEr-D over the images
     that have references."""

@@ -1,3 +1,4 @@
+import dataclasses
 import json
 from pathlib import Path
 
@@ -8,7 +9,8 @@ from click.testing import CliRunner
 
 from hitlgrasp.cli import main
 from hitlgrasp.data.records import SceneRecords
-from hitlgrasp.evaluation.caption_eval import caption_metrics, judge
+from hitlgrasp.evaluation.caption_eval import caption_metrics, graspable_right, judge
+from hitlgrasp.language.checker import check_description
 from hitlgrasp.models.captioner.config import CaptionerConfig
 from hitlgrasp.models.captioner.model import Captioner, caption_vocabulary, pad_regions
 from hitlgrasp.models.captioner.reward import CorpusCiderD, subject_is_free, weighted_rewards
@@ -133,6 +135,18 @@ def test_the_scene_judges_explanations():
     triples = [(record, wrong, grasp_targets(record))] + [(r, grasp_targets(r)[0], grasp_targets(r)) for r in others]
     metrics = caption_metrics(triples)
     assert metrics["accuracy"] == 75.0 and metrics["n"] == 4 and metrics["CIDEr-D"] > 0
+
+
+def test_a_right_explanation_about_an_object_without_labelled_grasps_is_not_graspable():
+    record = next(r for r in SceneRecords(SAMPLE_SIM, "train") if r.free_objects_with_grasps() and grasp_targets(r))
+    right = next(t for t in grasp_targets(record) if graspable_right(t, record))
+    subjects = set(check_description(right, record.scene, record.lvmrd.graph).subject_indices)
+    # the same scene with no grasp labelled on any object the sentence holds for
+    ungraspable = dataclasses.replace(record, scene=dataclasses.replace(
+        record.scene, grasps=[g for g in record.scene.grasps if g.object_index not in subjects]))
+    assert judge(right, ungraspable)[0] is True
+    assert graspable_right(right, ungraspable) is False
+    assert graspable_right("banana banana", record) is False
 
 
 def test_mirrored_samples_read_the_mirrored_regions_and_swap_left_and_right(tmp_path: Path):
