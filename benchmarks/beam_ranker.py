@@ -35,6 +35,8 @@ from hitlgrasp.pipelines.parts import Parts
 DECAYS = (1e-4, 1e-3, 1e-2)
 # each beam's features, the committed rule's pick, each beam right, each beam right with a graspable subject
 Image = tuple[list[list[float]], int, list[bool], list[bool]]
+RIGHT, GRASPABLE = 2, 3  # where an Image holds its beams' verdicts
+LABELS = {"right": RIGHT, "graspable": GRASPABLE}
 
 
 def split_beams(parts: Parts, data: Path, split: str, limit: int | None) -> list[Image]:
@@ -55,8 +57,9 @@ def split_beams(parts: Parts, data: Path, split: str, limit: int | None) -> list
     return images
 
 
-def right_share(images: list[Image], ranker: BeamRanker | None, label: int = 2) -> float:
-    """Percent of images whose chosen beam is right (``label`` 2) or right with a graspable subject (3)."""
+def right_share(images: list[Image], ranker: BeamRanker | None, label: int = RIGHT) -> float:
+    """Percent of images whose chosen beam is right (``label`` RIGHT) or right with a graspable subject
+    (GRASPABLE)."""
     def pick(features: list[list[float]], rule: int) -> int:
         return rule if ranker is None else best_index(ranker, features)
 
@@ -64,7 +67,8 @@ def right_share(images: list[Image], ranker: BeamRanker | None, label: int = 2) 
 
 
 def shares(images: list[Image], ranker: BeamRanker | None) -> str:
-    return f"{right_share(images, ranker, 2):.1f}% right, {right_share(images, ranker, 3):.1f}% graspable"
+    return (f"{right_share(images, ranker, RIGHT):.1f}% right, "
+            f"{right_share(images, ranker, GRASPABLE):.1f}% graspable")
 
 
 def main() -> None:
@@ -76,10 +80,10 @@ def main() -> None:
     parser.add_argument("--beams", type=Path, default=None,
                         help="keep the decoded beams' features here (torch.save) and read them back on the next "
                              "run, which must use the same captioner and options")
-    parser.add_argument("--label", choices=("right", "graspable"), default="right",
+    parser.add_argument("--label", choices=tuple(LABELS), default="right",
                         help="what the ranker learns to predict and is chosen by on val")
     args = parser.parse_args()
-    label = 2 if args.label == "right" else 3
+    label = LABELS[args.label]
     parts = Parts()
     d = parts.explainer().detector.config
     if args.beams is not None and args.beams.exists():
@@ -91,15 +95,14 @@ def main() -> None:
             torch.save((train, val), args.beams)
     x = torch.tensor([f for image in train for f in image[0]])
     print(f"{len(train)} training images, {len(val)} val images; some beam right on val: "
-          f"{100.0 * sum(any(image[2]) for image in val) / len(val):.1f}%, graspable "
-          f"{100.0 * sum(any(image[3]) for image in val) / len(val):.1f}%")
+          f"{100.0 * sum(any(image[RIGHT]) for image in val) / len(val):.1f}%, graspable "
+          f"{100.0 * sum(any(image[GRASPABLE]) for image in val) / len(val):.1f}%")
     print(f"committed rule: val {shares(val, None)} (training images {shares(train, None)})")
     committed = parts.explainer().captioner.config.beam_ranker
     if committed is not None:
         print(f"committed ranker: val {shares(val, committed)} (training images {shares(train, committed)})")
     best, best_share = None, -math.inf
-    for (fitted_on, column), size, decay in itertools.product((("right", 2), ("graspable", 3)), RANKER_SIZES[1:],
-                                                              DECAYS):
+    for (fitted_on, column), size, decay in itertools.product(LABELS.items(), RANKER_SIZES[1:], DECAYS):
         y = torch.tensor([float(ok) for image in train for ok in image[column]])
         ranker = fit(x[:, :size], y, decay, d.width, d.height)
         print(f"logistic fitted on {fitted_on}, {size} features, decay {decay:g}: val {shares(val, ranker)} "
