@@ -7,6 +7,7 @@ simulated human. Typos are tolerated by fuzzy matching of single words.
 from __future__ import annotations
 
 import difflib
+import functools
 import re
 from dataclasses import dataclass
 
@@ -59,12 +60,19 @@ def _fuzzy(word: str, vocabulary: list[str]) -> str | None:
     return close[0] if close else None
 
 
-def _find_classes(tokens: list[str]) -> list[tuple[int, int, str]]:
-    """Class mentions as (start, end, class), longest phrase first, left to right."""
+@functools.cache
+def _phrase_tables() -> tuple[list[tuple[list[str], str]], list[str], dict[str, str]]:
+    """The class phrases (words, class), longest first; the one-word phrases, sorted; each one-word phrase's
+    class. Built once: the robot reads every beam it considers."""
     table = lexicon()
     phrases = sorted(((p.split(), c) for p, c in table.items()), key=lambda pc: -len(pc[0]))
     single_words = sorted({p[0] for p, _ in phrases if len(p) == 1})
-    single_class = {p: c for p, c in table.items() if " " not in p}
+    return phrases, single_words, {p: c for p, c in table.items() if " " not in p}
+
+
+def _find_classes(tokens: list[str]) -> list[tuple[int, int, str]]:
+    """Class mentions as (start, end, class), longest phrase first, left to right."""
+    phrases, single_words, single_class = _phrase_tables()
     found: list[tuple[int, int, str]] = []
     i = 0
     while i < len(tokens):

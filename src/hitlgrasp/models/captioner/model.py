@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import torch
 import torch.nn.functional as F
@@ -39,6 +40,16 @@ class Caption:
     def score(self) -> float:
         """The sentence's probability under the model: the robot's confidence in its explanation."""
         return math.exp(self.log_probability)
+
+
+class ProjectedMemory(NamedTuple):
+    """One decoder layer's projection of the encoder's outputs, computed once per decoding."""
+
+    keys: Tensor  # (B, layers * heads, R, d_head): every encoder layer's keys, layer after layer
+    values: Tensor
+    gate_state: Tensor  # (layers * d, d): the gates' weights on the decoder state, stacked
+    gate_bias: Tensor  # (layers * d,)
+    gate_cross: Tensor  # (layers, d, d): the gates' weights on the cross-attended values, transposed
 
 
 class FeedForward(nn.Module):
@@ -121,50 +132,63 @@ class MeshedDecoderLayer(nn.Module):
         self.dropout = nn.Dropout(c.dropout)
         self.feedforward = FeedForward(c.d_model, c.feedforward, c.dropout)
 
-    def project_memory(self, encoded: list[Tensor]) -> list[tuple[Tensor, Tensor]]:
-        """Each encoder layer's keys and values as this layer's cross-attention projects them, (B, heads, R,
-        d_head): decoding reuses them at every step instead of projecting the regions again."""
+    def project_memory(self, encoded: list[Tensor]) -> ProjectedMemory:
+        """Every encoder layer's keys and values as this layer's cross-attention projects them, and the gates'
+        weights stacked: decoding reuses them at every step instead of projecting the regions again, and
+        attends to all encoder layers in one call."""
         attention = self.cross_attention
         _, w_k, w_v = attention.in_proj_weight.chunk(3)
         _, b_k, b_v = attention.in_proj_bias.chunk(3)
+        stacked = torch.stack(encoded)  # (L, B, R, d)
+        layers, b, r, d = stacked.shape
         heads = attention.num_heads
 
-        def split(x: Tensor) -> Tensor:
-            return x.view(x.shape[0], x.shape[1], heads, -1).transpose(1, 2)
+        def split(x: Tensor) -> Tensor:  # (L, B, R, d) -> (B, L * heads, R, d_head)
+            return x.view(layers, b, r, heads, d // heads).permute(1, 0, 3, 2, 4).reshape(b, -1, r, d // heads)
 
-        return [(split(F.linear(x, w_k, b_k)), split(F.linear(x, w_v, b_v))) for x in encoded]
+        weights = torch.stack([gate.weight for gate in self.gates])  # (L, d, 2d): [state | cross-attended]
+        return ProjectedMemory(split(F.linear(stacked, w_k, b_k)), split(F.linear(stacked, w_v, b_v)),
+                      weights[:, :, :d].reshape(layers * d, d), torch.cat([gate.bias for gate in self.gates]),
+                      weights[:, :, d:].transpose(1, 2))
 
-    def _cross_attend(self, s: Tensor, keys: Tensor, values: Tensor, allowed: Tensor) -> Tensor:
+    def _mesh_projected(self, s: Tensor, memory: ProjectedMemory, allowed: Tensor) -> Tensor:
+        """The gated mix of the cross-attention to every encoder layer from :meth:`project_memory`: the
+        same sum as the module path, with one query projection, one attention call and one output
+        projection for all the layers."""
         attention = self.cross_attention
+        b, t, d = s.shape
+        layers, heads = memory.gate_cross.shape[0], attention.num_heads
         w_q, b_q = attention.in_proj_weight.chunk(3)[0], attention.in_proj_bias.chunk(3)[0]
-        q = F.linear(s, w_q, b_q).view(s.shape[0], s.shape[1], attention.num_heads, -1).transpose(1, 2)
-        out = F.scaled_dot_product_attention(q, keys, values, attn_mask=allowed)
-        return attention.out_proj(out.transpose(1, 2).reshape(s.shape))
+        q = F.linear(s, w_q, b_q).view(b, t, heads, -1).transpose(1, 2).repeat(1, layers, 1, 1)
+        out = F.scaled_dot_product_attention(q, memory.keys, memory.values, attn_mask=allowed)
+        out = out.view(b, layers, heads, t, -1).permute(1, 0, 3, 2, 4).reshape(layers, b * t, d)
+        c = attention.out_proj(out)  # (L, B*T, d)
+        gate = F.linear(s.reshape(b * t, d), memory.gate_state, memory.gate_bias).view(b * t, layers, d)
+        gate = torch.sigmoid(gate.transpose(0, 1) + torch.bmm(c, memory.gate_cross))
+        return (gate * c).sum(0).view(b, t, d)
 
-    def _mesh(self, s: Tensor, encoded: list[Tensor], region_padding: Tensor,
-               memory: list[tuple[Tensor, Tensor]] | None) -> Tensor:
+    def _mesh(self, s: Tensor, encoded: list[Tensor], region_padding: Tensor, memory: ProjectedMemory | None) -> Tensor:
         """Cross-attention to every encoder layer, mixed by the gates, then the feed-forward layer."""
-        mixed = 0
-        allowed = ~region_padding[:, None, None, :] if memory is not None else None
-        for i, (layer_output, gate) in enumerate(zip(encoded, self.gates)):
-            if memory is not None:
-                c = self._cross_attend(s, *memory[i], allowed)
-            else:
+        if memory is not None:
+            mixed = self._mesh_projected(s, memory, ~region_padding[:, None, None, :])
+        else:
+            mixed = 0
+            for layer_output, gate in zip(encoded, self.gates):
                 c, _ = self.cross_attention(s, layer_output, layer_output, key_padding_mask=region_padding,
                                             need_weights=False)
-            mixed = mixed + torch.sigmoid(gate(torch.cat([s, c], -1))) * c
+                mixed = mixed + torch.sigmoid(gate(torch.cat([s, c], -1))) * c
         mixed = mixed / math.sqrt(len(encoded))
         return self.feedforward(self.norm_cross(s + self.dropout(mixed)))
 
     def forward(self, y: Tensor, causal: Tensor, word_padding: Tensor, encoded: list[Tensor],
-                region_padding: Tensor, memory: list[tuple[Tensor, Tensor]] | None = None) -> Tensor:
+                region_padding: Tensor, memory: ProjectedMemory | None = None) -> Tensor:
         """``memory``: :meth:`project_memory` of ``encoded``, for decoding (evaluation mode only)."""
         attended, _ = self.self_attention(y, y, y, attn_mask=causal, key_padding_mask=word_padding,
                                           need_weights=False)
         return self._mesh(self.norm_self(y + self.dropout(attended)), encoded, region_padding, memory)
 
     def step(self, y: Tensor, cache: tuple[Tensor, Tensor] | None, encoded: list[Tensor], region_padding: Tensor,
-             memory: list[tuple[Tensor, Tensor]]) -> tuple[Tensor, tuple[Tensor, Tensor]]:
+             memory: ProjectedMemory) -> tuple[Tensor, tuple[Tensor, Tensor]]:
         """One new position (B, 1, d_model), attending to itself and the earlier positions whose self-attention
         keys and values ``cache`` holds; returns its output and the grown cache (evaluation mode only)."""
         attention = self.self_attention
@@ -232,7 +256,7 @@ class Captioner(nn.Module):
         return " ".join(kept)
 
     def logits(self, tokens: Tensor, encoded: list[Tensor], region_padding: Tensor,
-               memory: list[list[tuple[Tensor, Tensor]]] | None = None) -> Tensor:
+               memory: list[ProjectedMemory] | None = None) -> Tensor:
         """(B, T, vocabulary) next-word logits for (B, T) prefixes starting with the start token;
         ``memory``: :meth:`project_memory` of ``encoded``, which decoding computes once."""
         t = tokens.shape[1]
@@ -243,12 +267,12 @@ class Captioner(nn.Module):
             y = layer(y, causal, word_padding, encoded, region_padding, None if memory is None else memory[i])
         return self.out(y)
 
-    def project_memory(self, encoded: list[Tensor]) -> list[list[tuple[Tensor, Tensor]]]:
+    def project_memory(self, encoded: list[Tensor]) -> list[ProjectedMemory]:
         """Every decoder layer's projection of every encoder layer's output (see the decoder layer's)."""
         return [layer.project_memory(encoded) for layer in self.decoder]
 
     def step_logits(self, words: Tensor, position: int, caches: list[tuple[Tensor, Tensor] | None],
-                    encoded: list[Tensor], region_padding: Tensor, memory: list[list[tuple[Tensor, Tensor]]]
+                    encoded: list[Tensor], region_padding: Tensor, memory: list[ProjectedMemory]
                     ) -> tuple[Tensor, list[tuple[Tensor, Tensor]]]:
         """Incremental decoding: (B, vocabulary) next-word logits after the (B,) ``words`` at ``position``,
         given each decoder layer's self-attention cache of the earlier positions; and the grown caches."""
