@@ -148,8 +148,8 @@ class MeshedDecoderLayer(nn.Module):
 
         weights = torch.stack([gate.weight for gate in self.gates])  # (L, d, 2d): [state | cross-attended]
         return ProjectedMemory(split(F.linear(stacked, w_k, b_k)), split(F.linear(stacked, w_v, b_v)),
-                      weights[:, :, :d].reshape(layers * d, d), torch.cat([gate.bias for gate in self.gates]),
-                      weights[:, :, d:].transpose(1, 2))
+                               weights[:, :, :d].reshape(layers * d, d),
+                               torch.cat([gate.bias for gate in self.gates]), weights[:, :, d:].transpose(1, 2))
 
     def _mesh_projected(self, s: Tensor, memory: ProjectedMemory, allowed: Tensor) -> Tensor:
         """The gated mix of the cross-attention to every encoder layer from :meth:`project_memory`: the
@@ -167,7 +167,8 @@ class MeshedDecoderLayer(nn.Module):
         gate = torch.sigmoid(gate.transpose(0, 1) + torch.bmm(c, memory.gate_cross))
         return (gate * c).sum(0).view(b, t, d)
 
-    def _mesh(self, s: Tensor, encoded: list[Tensor], region_padding: Tensor, memory: ProjectedMemory | None) -> Tensor:
+    def _mesh(self, s: Tensor, encoded: list[Tensor], region_padding: Tensor,
+              memory: ProjectedMemory | None) -> Tensor:
         """Cross-attention to every encoder layer, mixed by the gates, then the feed-forward layer."""
         if memory is not None:
             mixed = self._mesh_projected(s, memory, ~region_padding[:, None, None, :])
