@@ -99,8 +99,10 @@ def _find_relation(tokens: list[str]) -> str | None:
     return None
 
 
+@functools.lru_cache(maxsize=4096)
 def parse_description(text: str) -> ParsedDescription:
-    """(subject class, relation, object class); DescriptionError with a plain reason otherwise."""
+    """(subject class, relation, object class); DescriptionError with a plain reason otherwise. Kept for
+    recent sentences (the result is immutable): the beam ranker reads each beam's sentence twice."""
     if not text or not text.strip():
         raise DescriptionError("the description is empty")
     if len(text) > MAX_SENTENCE_CHARS:
