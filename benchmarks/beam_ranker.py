@@ -3,16 +3,21 @@
 It decodes the final beams of the first ``--train-images`` training images and of the val images with the
 committed (or ``--checkpoint``) captioner, judges every beam with the sentence checker, fits a logistic
 regression on the training beams at three regularisation strengths, and prints the share of val images
-whose chosen beam is right, for the committed rule and for each fit (the training images' share beside
+whose chosen beam is right, for the committed rule and for each fit (the fitted images' share beside
 it). With ``--write FILE`` it writes the best fit on val as JSON, for
 ``hitlgrasp export weights/captioner --out weights/captioner --set model.beam_ranker="$(cat FILE)" --force``.
+
+``--fit-data DIR`` fits on the images of another generated root instead (all of its splits, in order, up to
+``--train-images``): one that no model was trained on, so that its beams are as right and as wrong as the
+beams of a new scene are, which the training images' beams are not (the captioner and the detector learnt
+those images).
 
 ``--label graspable`` fits and chooses on a stricter notion of right: the sentence is true, and one of the
 subjects it holds for is collision-free *and* has labelled grasps (an object partly out of view may have
 none), which is what a robot that goes on to grasp needs. Both shares are printed for every choice.
 
     .venv/bin/python benchmarks/beam_ranker.py --data data/sim [--train-images 900] [--label right|graspable]
-        [--beams FILE.pt] [--write FILE]
+        [--fit-data DIR] [--beams FILE.pt] [--write FILE]
 """
 
 from __future__ import annotations
@@ -57,6 +62,18 @@ def split_beams(parts: Parts, data: Path, split: str, limit: int | None) -> list
     return images
 
 
+def fit_beams(parts: Parts, data: Path, fit_data: Path | None, limit: int) -> list[Image]:
+    """The beams to fit on: the first ``limit`` training images of ``data``, or the first ``limit`` images
+    of every split of ``fit_data``."""
+    if fit_data is None:
+        return split_beams(parts, data, "train", limit)
+    images: list[Image] = []
+    for split in ("train", "val", "test"):
+        if len(images) < limit:
+            images += split_beams(parts, fit_data, split, limit - len(images))
+    return images
+
+
 def right_share(images: list[Image], ranker: BeamRanker | None, label: int = RIGHT) -> float:
     """Percent of images whose chosen beam is right (``label`` RIGHT) or right with a graspable subject
     (GRASPABLE)."""
@@ -75,6 +92,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--data", type=Path, required=True)
     parser.add_argument("--train-images", type=int, default=900)
+    parser.add_argument("--fit-data", type=Path, default=None,
+                        help="fit on this root's images (every split) instead of --data's training images")
     parser.add_argument("--val-images", type=int, default=None)
     parser.add_argument("--write", type=Path, default=None, help="write the best fit on val here (JSON)")
     parser.add_argument("--beams", type=Path, default=None,
@@ -89,24 +108,24 @@ def main() -> None:
     if args.beams is not None and args.beams.exists():
         train, val = torch.load(args.beams)
     else:
-        train = split_beams(parts, args.data, "train", args.train_images)
+        train = fit_beams(parts, args.data, args.fit_data, args.train_images)
         val = split_beams(parts, args.data, "val", args.val_images)
         if args.beams is not None:
             torch.save((train, val), args.beams)
     x = torch.tensor([f for image in train for f in image[0]])
-    print(f"{len(train)} training images, {len(val)} val images; some beam right on val: "
+    print(f"{len(train)} images to fit on, {len(val)} val images; some beam right on val: "
           f"{100.0 * sum(any(image[RIGHT]) for image in val) / len(val):.1f}%, graspable "
           f"{100.0 * sum(any(image[GRASPABLE]) for image in val) / len(val):.1f}%")
-    print(f"committed rule: val {shares(val, None)} (training images {shares(train, None)})")
+    print(f"committed rule: val {shares(val, None)} (fitted images {shares(train, None)})")
     committed = parts.explainer().captioner.config.beam_ranker
     if committed is not None:
-        print(f"committed ranker: val {shares(val, committed)} (training images {shares(train, committed)})")
+        print(f"committed ranker: val {shares(val, committed)} (fitted images {shares(train, committed)})")
     best, best_share = None, -math.inf
     for (fitted_on, column), size, decay in itertools.product(LABELS.items(), RANKER_SIZES[1:], DECAYS):
         y = torch.tensor([float(ok) for image in train for ok in image[column]])
         ranker = fit(x[:, :size], y, decay, d.width, d.height)
         print(f"logistic fitted on {fitted_on}, {size} features, decay {decay:g}: val {shares(val, ranker)} "
-              f"(training images {shares(train, ranker)})")
+              f"(fitted images {shares(train, ranker)})")
         share = right_share(val, ranker, label)
         if column == label and share > best_share:
             best, best_share = ranker, share

@@ -1,4 +1,5 @@
 import json
+import shutil
 from pathlib import Path
 
 import pytest
@@ -137,3 +138,25 @@ def test_inference_folds_batch_norm_and_follows_weight_changes():
     with torch.no_grad():
         classifier.body[0][0].weight.mul_(2.0)  # a changed weight is folded again
     assert not torch.allclose(classifier(images, boxes), folded, atol=1e-5)
+
+
+def test_extra_roots_add_every_image_and_its_mirror(tmp_path: Path):
+    from hitlgrasp.config import ConfigError
+    from hitlgrasp.data.records import SceneRecords
+    from hitlgrasp.models.region_detector.config import RegionDetectorRunConfig
+    from hitlgrasp.models.region_detector.registration import training
+
+    extra = tmp_path / "other_seed"
+    shutil.copytree(SAMPLE_SIM, extra)
+
+    def config(*roots: Path) -> RegionDetectorRunConfig:
+        return RegionDetectorRunConfig.model_validate_json(json.dumps(
+            {"model": TINY, "train": {"extra_roots": [str(root) for root in roots]}}))
+
+    _, alone = training(config(), SAMPLE_SIM)
+    _, more = training(config(extra), SAMPLE_SIM)
+    assert len(more) == len(alone) + 2 * len(SceneRecords(extra, None))
+    assert more[len(alone)].image_id == SceneRecords(extra, None)[0].image_id
+    for root, message in ((SAMPLE_SIM, "unseen"), (tmp_path / "nowhere", "not a directory")):
+        with pytest.raises(ConfigError, match=message):
+            training(config(root), SAMPLE_SIM)

@@ -63,6 +63,9 @@ class RegionDetectorTrainSettings(TrainSettings):
     # of train.detector_from (a detector checkpoint, whose model settings this run keeps)
     stage: Literal["detector", "crop_classifier"] = "detector"
     detector_from: str | None = None
+    # more generated roots to learn from, every image of each (and its mirror): scenes of another seed, never
+    # the val or test images of the root trained on
+    extra_roots: tuple[str, ...] = ()
 
 
 class RegionDetectorEvalSettings(Section):

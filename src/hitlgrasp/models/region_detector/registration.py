@@ -38,8 +38,32 @@ def _crop_stage_config(config: RegionDetectorRunConfig) -> RegionDetectorRunConf
     return config.model_copy(update={"model": model})
 
 
+def _extra_images(config: RegionDetectorRunConfig, data: Path, class_maps: bool) -> list[Any]:
+    """Every image of each of ``train.extra_roots`` with its mirror, each checked now; ConfigError for the
+    root trained on itself (its val and test images would be learnt) or one that does not exist."""
+    from hitlgrasp.data.detection_dataset import DetectionDataset
+
+    sets = []
+    for root in map(Path, config.train.extra_roots):
+        if not root.is_dir():
+            raise ConfigError(f"train.extra_roots: {root} is not a directory")
+        if root.resolve() == data.resolve():
+            raise ConfigError(f"train.extra_roots: {root} is the root trained on; its val and test images "
+                              "must stay unseen")
+        images = DetectionDataset(root, None, config.model.width, config.model.height, flip=True,
+                                  class_maps=class_maps)
+        images.records.check()
+        if class_maps:
+            images.check_class_maps()
+        sets.append(images)
+    return sets
+
+
 def training(config: RegionDetectorRunConfig, data: Path) -> tuple[Any, Any]:
-    """The task (validating on val) and the train split with mirrored copies."""
+    """The task (validating on val) and the train split with mirrored copies, with every image of
+    ``train.extra_roots``."""
+    from torch.utils.data import ConcatDataset
+
     from hitlgrasp.data.detection_dataset import DetectionDataset
     from hitlgrasp.data.records import checked_train_and_val
     from hitlgrasp.models.region_detector.training import RegionDetectorTask
@@ -49,9 +73,10 @@ def training(config: RegionDetectorRunConfig, data: Path) -> tuple[Any, Any]:
     m = config.model
     if config.train.class_map_weight and not m.dense_class_head and config.train.stage == "detector":
         raise ConfigError("train.class_map_weight needs model.dense_class_head true")
-    train_set, val_set = checked_train_and_val(DetectionDataset, data, m.width, m.height,
-                                               class_maps=bool(config.train.class_map_weight))
-    return RegionDetectorTask(config, val_set), train_set
+    class_maps = bool(config.train.class_map_weight)
+    train_set, val_set = checked_train_and_val(DetectionDataset, data, m.width, m.height, class_maps=class_maps)
+    extra = _extra_images(config, data, class_maps)
+    return RegionDetectorTask(config, val_set), ConcatDataset([train_set, *extra]) if extra else train_set
 
 
 def evaluate(model: Any, config: RegionDetectorRunConfig, request: EvalRequest) -> EvalReport:
