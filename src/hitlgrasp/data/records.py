@@ -101,15 +101,20 @@ class SceneRecords(Sequence[SceneRecord]):
         return self._cache[image_id]
 
 
+def checked_split(dataset_class: type, root: Path, split: str | None, width: int, height: int, **options: Any
+                  ) -> Any:
+    """One split of a root (``None``: every image), every file read and decoded now, so that a broken file
+    stops training before its first step (the segmentation maps too when ``class_maps`` is asked for)."""
+    dataset = dataset_class(root, split, width, height, **options)
+    dataset.records.check()
+    if options.get("class_maps"):
+        dataset.check_class_maps()
+    return dataset
+
+
 def checked_train_and_val(dataset_class: type, root: Path, width: int, height: int, **train_options: Any
                           ) -> tuple[Any, Any]:
-    """A model family's train split (with mirrored copies and ``train_options``) and val split, every file
-    of both read and decoded now, so that a broken file stops training before its first step (the
-    segmentation maps too when ``class_maps`` is asked for)."""
-    train_set = dataset_class(root, "train", width, height, flip=True, **train_options)
-    val_set = dataset_class(root, "val", width, height)
-    for split in (train_set, val_set):
-        split.records.check()
-    if train_options.get("class_maps"):
-        train_set.check_class_maps()
-    return train_set, val_set
+    """A model family's train split (with mirrored copies and ``train_options``) and val split, both checked
+    as ``checked_split`` does."""
+    return (checked_split(dataset_class, root, "train", width, height, flip=True, **train_options),
+            checked_split(dataset_class, root, "val", width, height))

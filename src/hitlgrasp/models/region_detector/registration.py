@@ -42,6 +42,7 @@ def _extra_images(config: RegionDetectorRunConfig, data: Path, class_maps: bool)
     """Every image of each of ``train.extra_roots`` with its mirror, each checked now; ConfigError for the
     root trained on itself (its val and test images would be learnt) or one that does not exist."""
     from hitlgrasp.data.detection_dataset import DetectionDataset
+    from hitlgrasp.data.records import checked_split
 
     sets = []
     for root in map(Path, config.train.extra_roots):
@@ -50,12 +51,8 @@ def _extra_images(config: RegionDetectorRunConfig, data: Path, class_maps: bool)
         if root.resolve() == data.resolve():
             raise ConfigError(f"train.extra_roots: {root} is the root trained on; its val and test images "
                               "must stay unseen")
-        images = DetectionDataset(root, None, config.model.width, config.model.height, flip=True,
-                                  class_maps=class_maps)
-        images.records.check()
-        if class_maps:
-            images.check_class_maps()
-        sets.append(images)
+        sets.append(checked_split(DetectionDataset, root, None, config.model.width, config.model.height,
+                                  flip=True, class_maps=class_maps))
     return sets
 
 
