@@ -3,10 +3,12 @@ plan with the scene graph (the "graph" signal), and a person's correction re-pla
 features (ground the new sentence, grasp its box; target 30 ms).
 
     .venv/bin/python benchmarks/pipeline_speed.py --data data/sim [--threads 2] [--own-grounding-encoder]
-        [--own-grounding-box]
+        [--own-grounding-box] [--stages]
 
 By default the grounding model reads the region detector's pyramid, as the pipelines do; with
---own-grounding-encoder it runs its own copy of that encoder.
+--own-grounding-encoder it runs its own copy of that encoder. With --stages each scene runs a second
+time, step by step, to say where the time goes (the steps are the ones ``Planner.scene_text`` and
+``Planner.replan`` take, in their order).
 """
 
 from __future__ import annotations
@@ -14,14 +16,49 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
+from collections import defaultdict
 from pathlib import Path
 
 import torch
 
 from hitlgrasp.data.records import SceneRecords
+from hitlgrasp.pipelines.features import SceneFeatures
 from hitlgrasp.pipelines.parts import Parts
 from hitlgrasp.pipelines.planner import Planner
 from hitlgrasp.pipelines.simulated_human import SimulatedHuman
+
+from cpu_steal import StealMeter
+
+
+def median_ms(times: list[float]) -> str:
+    return f"{1000 * statistics.median(times):.1f}"
+
+
+def timed_stages(planner: Planner, scene: SceneFeatures, text: str | None) -> dict[str, float]:
+    """Seconds per step of one scene through SceneText-BERT on a fresh ``scene``, and of the re-plan of
+    ``text`` after it (a new sentence each time: its text encoding counts)."""
+    model = planner.parts.grounder("bert").model
+    steps: dict[str, float] = {}
+
+    def step(name: str, work) -> object:
+        start = time.perf_counter()
+        out = work()
+        steps[name] = time.perf_counter() - start
+        return out
+
+    model._text_cache.clear()
+    step("detector", scene.regions)
+    caption = step("captioner", scene.caption)
+    step("text encoder", lambda: model.sentence_vectors([caption.text]))
+    box, _, found = step("grounding rest", lambda: planner.ground(scene, caption.text, "bert"))
+    step("grasp backbone", lambda: scene.grasp_features(True))
+    step("K-GPN heads", lambda: planner.grasps(scene, box if found else None))
+    if text is not None:
+        model._text_cache.clear()
+        step("re-plan: text encoder", lambda: model.sentence_vectors([text]))
+        box, _, found = step("re-plan: grounding rest", lambda: planner.ground(scene, text, "bert"))
+        step("re-plan: K-GPN heads", lambda: planner.grasps(scene, box if found else None))
+    return steps
 
 
 def main() -> None:
@@ -33,37 +70,44 @@ def main() -> None:
     parser.add_argument("--own-grounding-encoder", action="store_true")
     parser.add_argument("--own-grounding-box", action="store_true",
                         help="the grounding model's own box, not chosen among the detector's regions")
+    parser.add_argument("--stages", action="store_true", help="also time each step of the scene and re-plan")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     planner = Planner(Parts(share_encoder=not args.own_grounding_encoder, grounding_regions=not args.own_grounding_box))
     records = SceneRecords(args.data, args.split)
     scene_times, graph_times, replan_times = [], [], []
-    for i in range(min(args.limit, len(records))):
-        record = records[i]
-        image = record.load_image()
-        planner.parts.grounder("bert").model._text_cache.clear()
-        start = time.perf_counter()
-        plan = planner.scene_text(planner.features(image), "bert")
-        scene_times.append(time.perf_counter() - start)
-        scene = planner.features(image)
-        own = planner.scene_text(scene, "bert")
-        start = time.perf_counter()
-        planner.graph_score(scene, own.box)
-        graph_times.append(time.perf_counter() - start)
-        correction = SimulatedHuman(record).correction()
-        if correction is None or correction.text is None:
-            continue
-        planner.parts.grounder("bert").model._text_cache.clear()  # a new sentence: its text encoding counts
-        start = time.perf_counter()
-        planner.replan(scene, correction.text, "bert")
-        replan_times.append(time.perf_counter() - start)
-        del plan
+    stages: dict[str, list[float]] = defaultdict(list)
+    with StealMeter() as steal:
+        for i in range(min(args.limit, len(records))):
+            record = records[i]
+            image = record.load_image()
+            planner.parts.grounder("bert").model._text_cache.clear()
+            start = time.perf_counter()
+            planner.scene_text(planner.features(image), "bert")
+            scene_times.append(time.perf_counter() - start)
+            scene = planner.features(image)
+            own = planner.scene_text(scene, "bert")
+            start = time.perf_counter()
+            planner.graph_score(scene, own.box)
+            graph_times.append(time.perf_counter() - start)
+            correction = SimulatedHuman(record).correction()
+            text = None if correction is None else correction.text
+            if args.stages and i > 0:  # the first scene warms up
+                for name, seconds in timed_stages(planner, planner.features(image), text).items():
+                    stages[name].append(seconds)
+            if text is None:
+                continue
+            planner.parts.grounder("bert").model._text_cache.clear()  # a new sentence: its text encoding counts
+            start = time.perf_counter()
+            planner.replan(scene, text, "bert")
+            replan_times.append(time.perf_counter() - start)
     scene_times, graph_times, replan_times = scene_times[1:], graph_times[1:], replan_times[1:]  # warm-up calls
-    print(f"SceneText-BERT: median {1000 * statistics.median(scene_times):.1f} ms per scene (p90 "
+    print(f"SceneText-BERT: median {median_ms(scene_times)} ms per scene (p90 "
           f"{1000 * sorted(scene_times)[int(0.9 * (len(scene_times) - 1))]:.1f}); the scene-graph check: median "
-          f"{1000 * statistics.median(graph_times):.1f} ms; a correction's re-plan from "
-          f"cached features: median {1000 * statistics.median(replan_times):.1f} ms; {len(scene_times)} scenes, "
-          f"{args.threads} threads")
+          f"{median_ms(graph_times)} ms; a correction's re-plan from cached features: median "
+          f"{median_ms(replan_times)} ms; {len(scene_times)} scenes, {args.threads} threads, {steal.describe()}")
+    if stages:
+        print("step medians (ms): " + ", ".join(f"{name} {median_ms(times)}" for name, times in stages.items()))
 
 
 if __name__ == "__main__":

@@ -149,6 +149,17 @@ def test_a_right_explanation_about_an_object_without_labelled_grasps_is_not_gras
     assert graspable_right("banana banana", record) is False
 
 
+def mirror_boxes(boxes: torch.Tensor) -> torch.Tensor:
+    """(x1, y1, x2, y2) fractions of the image width and height, mirrored left to right."""
+    return torch.stack([1 - boxes[:, 2], boxes[:, 1], 1 - boxes[:, 0], boxes[:, 3]], 1)
+
+
+def share_with_partner(boxes: torch.Tensor, others: torch.Tensor, tolerance: float = 0.08) -> float:
+    """The share of ``boxes`` that have a box of ``others`` within ``tolerance`` in every coordinate."""
+    gap = (boxes[:, None, :] - others[None, :, :]).abs().amax(2).amin(1)
+    return float((gap <= tolerance).float().mean())
+
+
 def test_mirrored_samples_read_the_mirrored_regions_and_swap_left_and_right(tmp_path: Path):
     detector, sha = load_detector("weights/region_detector")
     plain = caption_samples(SAMPLE_SIM, "train", detector, sha, True, limit=2, progress=False)
@@ -158,9 +169,10 @@ def test_mirrored_samples_read_the_mirrored_regions_and_swap_left_and_right(tmp_
         assert b.mirrored and not a.mirrored and b.record is not None and a.image_id == b.image_id
         assert [b.in_scene(t) for t in b.targets] == a.targets
         assert all(judge(b.in_scene(t), b.record) == (True, True) for t in b.targets)
-        # box x1 (input column 256 + 0, a fraction of the width) of the mirror is about 1 - x2 of the plain
-        assert torch.allclose((1 - a.regions[:, 258]).sort().values[:2], b.regions[:, 256].sort().values[:2],
-                              atol=0.05)
+        # the mirror's boxes (input columns 256-259, fractions of the image), flipped back, are the plain
+        # image's boxes: most have a plain box within 0.08 of the image in every coordinate, unflipped few
+        assert share_with_partner(mirror_boxes(b.regions[:, 256:260]), a.regions[:, 256:260]) >= 0.75
+        assert share_with_partner(b.regions[:, 256:260], a.regions[:, 256:260]) <= 0.25
     assert any("left" in t or "right" in t for s in mirrored for t in s.targets)
 
 
