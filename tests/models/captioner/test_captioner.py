@@ -9,6 +9,7 @@ from click.testing import CliRunner
 
 from hitlgrasp.cli import main
 from hitlgrasp.data.records import SceneRecords
+from hitlgrasp.data.transforms import flip_boxes
 from hitlgrasp.evaluation.caption_eval import caption_metrics, graspable_right, judge
 from hitlgrasp.language.checker import check_description
 from hitlgrasp.models.captioner.config import CaptionerConfig
@@ -149,11 +150,6 @@ def test_a_right_explanation_about_an_object_without_labelled_grasps_is_not_gras
     assert graspable_right("banana banana", record) is False
 
 
-def mirror_boxes(boxes: torch.Tensor) -> torch.Tensor:
-    """(x1, y1, x2, y2) fractions of the image width and height, mirrored left to right."""
-    return torch.stack([1 - boxes[:, 2], boxes[:, 1], 1 - boxes[:, 0], boxes[:, 3]], 1)
-
-
 def share_with_partner(boxes: torch.Tensor, others: torch.Tensor, tolerance: float = 0.08) -> float:
     """The share of ``boxes`` that have a box of ``others`` within ``tolerance`` in every coordinate."""
     gap = (boxes[:, None, :] - others[None, :, :]).abs().amax(2).amin(1)
@@ -171,7 +167,7 @@ def test_mirrored_samples_read_the_mirrored_regions_and_swap_left_and_right(tmp_
         assert all(judge(b.in_scene(t), b.record) == (True, True) for t in b.targets)
         # the mirror's boxes (input columns 256-259, fractions of the image), flipped back, are the plain
         # image's boxes: most have a plain box within 0.08 of the image in every coordinate, unflipped few
-        assert share_with_partner(mirror_boxes(b.regions[:, 256:260]), a.regions[:, 256:260]) >= 0.75
+        assert share_with_partner(flip_boxes(b.regions[:, 256:260], 1.0), a.regions[:, 256:260]) >= 0.75
         assert share_with_partner(b.regions[:, 256:260], a.regions[:, 256:260]) <= 0.25
     assert any("left" in t or "right" in t for s in mirrored for t in s.targets)
 
