@@ -17,7 +17,9 @@ import argparse
 import statistics
 import time
 from collections import defaultdict
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import torch
 
@@ -40,7 +42,7 @@ def timed_stages(planner: Planner, scene: SceneFeatures, text: str | None) -> di
     model = planner.parts.grounder("bert").model
     steps: dict[str, float] = {}
 
-    def step(name: str, work) -> object:
+    def step(name: str, work: Callable[[], Any]) -> Any:
         start = time.perf_counter()
         out = work()
         steps[name] = time.perf_counter() - start
@@ -75,13 +77,14 @@ def main() -> None:
     torch.set_num_threads(args.threads)
     planner = Planner(Parts(share_encoder=not args.own_grounding_encoder, grounding_regions=not args.own_grounding_box))
     records = SceneRecords(args.data, args.split)
+    text_cache = planner.parts.grounder("bert").model._text_cache
     scene_times, graph_times, replan_times = [], [], []
     stages: dict[str, list[float]] = defaultdict(list)
     with StealMeter() as steal:
         for i in range(min(args.limit, len(records))):
             record = records[i]
             image = record.load_image()
-            planner.parts.grounder("bert").model._text_cache.clear()
+            text_cache.clear()
             start = time.perf_counter()
             planner.scene_text(planner.features(image), "bert")
             scene_times.append(time.perf_counter() - start)
@@ -97,7 +100,7 @@ def main() -> None:
                     stages[name].append(seconds)
             if text is None:
                 continue
-            planner.parts.grounder("bert").model._text_cache.clear()  # a new sentence: its text encoding counts
+            text_cache.clear()  # a new sentence: its text encoding counts
             start = time.perf_counter()
             planner.replan(scene, text, "bert")
             replan_times.append(time.perf_counter() - start)
