@@ -46,13 +46,13 @@ def main() -> None:
         if not sample.queries:
             continue
         text = sample.queries[0].text
-        model._text_cache.clear()
+        model.clear_text_cache()
         start = time.perf_counter()
         features = model.image_features(sample.image[None])
         tables = None if reader is None else [reader.table(sample.image)]
         model.ground_features(features, index, [text], threshold, tables)
         whole.append(time.perf_counter() - start)
-        model._text_cache.clear()
+        model.clear_text_cache()
         start = time.perf_counter()
         model.ground_features(features, index, [text + " please"], threshold, tables)
         correction.append(time.perf_counter() - start)

@@ -48,15 +48,15 @@ def timed_stages(planner: Planner, scene: SceneFeatures, text: str | None) -> di
         steps[name] = time.perf_counter() - start
         return out
 
-    model._text_cache.clear()
+    model.clear_text_cache()
     step("detector", scene.regions)
     caption = step("captioner", scene.caption)
-    step("text encoder", lambda: model.sentence_vectors([caption.text]))
+    step("text encoder", lambda: model.sentence_vectors([caption.text]))  # fills the word cache too
     box, _, found = step("grounding rest", lambda: planner.ground(scene, caption.text, "bert"))
     step("grasp backbone", lambda: scene.grasp_features(True))
     step("K-GPN heads", lambda: planner.grasps(scene, box if found else None))
     if text is not None:
-        model._text_cache.clear()
+        model.clear_text_cache()
         step("re-plan: text encoder", lambda: model.sentence_vectors([text]))
         box, _, found = step("re-plan: grounding rest", lambda: planner.ground(scene, text, "bert"))
         step("re-plan: K-GPN heads", lambda: planner.grasps(scene, box if found else None))
@@ -77,14 +77,14 @@ def main() -> None:
     torch.set_num_threads(args.threads)
     planner = Planner(Parts(share_encoder=not args.own_grounding_encoder, grounding_regions=not args.own_grounding_box))
     records = SceneRecords(args.data, args.split)
-    text_cache = planner.parts.grounder("bert").model._text_cache
+    grounding_model = planner.parts.grounder("bert").model
     scene_times, graph_times, replan_times = [], [], []
     stages: dict[str, list[float]] = defaultdict(list)
     with StealMeter() as steal:
         for i in range(min(args.limit, len(records))):
             record = records[i]
             image = record.load_image()
-            text_cache.clear()
+            grounding_model.clear_text_cache()
             start = time.perf_counter()
             planner.scene_text(planner.features(image), "bert")
             scene_times.append(time.perf_counter() - start)
@@ -100,7 +100,7 @@ def main() -> None:
                     stages[name].append(seconds)
             if text is None:
                 continue
-            text_cache.clear()  # a new sentence: its text encoding counts
+            grounding_model.clear_text_cache()  # a new sentence: its text encoding counts
             start = time.perf_counter()
             planner.replan(scene, text, "bert")
             replan_times.append(time.perf_counter() - start)

@@ -55,13 +55,20 @@ class BertSentenceEncoder(nn.Module):
         self.out_dim = int(self.bert.config.hidden_size)
 
     def forward(self, texts: list[str]) -> Tensor:
+        return self.encode(texts)[0]
+
+    def encode(self, texts: list[str]) -> tuple[Tensor, Tensor, Tensor]:
+        """The sentence vectors (N, D), and from the same pass the last layer's token vectors (N, T, D) with
+        their mask (N, T), [CLS] and [SEP] included, for a head that reads the words."""
         batch = self.tokenizer(texts, padding=True, truncation=True, max_length=self.max_tokens, return_tensors="pt")
         batch = {k: v.to(next(self.bert.parameters()).device) for k, v in batch.items()}
         out = self.bert(**batch, output_hidden_states=self.pooling == "cls")
+        mask = batch["attention_mask"].bool()
         if self.pooling == "cls":
-            return torch.stack(out.hidden_states[-self.layers:]).mean(0)[:, 0]
-        mask = batch["attention_mask"].unsqueeze(2).to(out.last_hidden_state)
-        return (out.last_hidden_state * mask).sum(1) / mask.sum(1).clamp(min=1.0)
+            return torch.stack(out.hidden_states[-self.layers:]).mean(0)[:, 0], out.last_hidden_state, mask
+        weight = mask.unsqueeze(2).to(out.last_hidden_state)
+        pooled = (out.last_hidden_state * weight).sum(1) / weight.sum(1).clamp(min=1.0)
+        return pooled, out.last_hidden_state, mask
 
 
 class TransformerSentenceEncoder(nn.Module):
@@ -81,6 +88,10 @@ class TransformerSentenceEncoder(nn.Module):
         self.scale = math.sqrt(dim)
 
     def forward(self, texts: list[str]) -> Tensor:
+        return self.encode(texts)[0]
+
+    def encode(self, texts: list[str]) -> tuple[Tensor, Tensor, Tensor]:
+        """The sentence vectors (N, D), the output's token vectors (N, T, D) and their mask (N, T)."""
         ids = [self.vocabulary.encode(t, self.max_tokens) for t in texts]
         length = max(len(i) for i in ids)
         tokens = torch.zeros(len(ids), length, dtype=torch.long, device=self.position.device)
@@ -90,4 +101,4 @@ class TransformerSentenceEncoder(nn.Module):
         x = self.embed(tokens) * self.scale + self.position[:length]
         x = self.norm(self.encoder(x, src_key_padding_mask=padding))
         keep = (~padding).unsqueeze(2).to(x)
-        return (x * keep).sum(1) / keep.sum(1).clamp(min=1.0)
+        return (x * keep).sum(1) / keep.sum(1).clamp(min=1.0), x, ~padding

@@ -158,7 +158,8 @@ def test_the_region_choice_stage_needs_a_trained_grounding_model_and_a_readable_
         region_choice_config(tiny_grounding(model=missing, train={**stage, "grounding_from": str(source)}))
 
 
-def test_the_region_choice_stage_trains_only_the_sentence_head_and_chooses_weights_on_val(tmp_path: Path):
+@pytest.mark.parametrize("reader", ["sentence", "words"])
+def test_the_region_choice_stage_trains_only_the_sentence_head_and_chooses_weights_on_val(tmp_path: Path, reader: str):
     from click.testing import CliRunner
 
     from hitlgrasp.cli import main
@@ -170,7 +171,8 @@ def test_the_region_choice_stage_trains_only_the_sentence_head_and_chooses_weigh
     source = saved_grounding(tmp_path)
     config = tmp_path / "stage.json"
     config.write_text(json.dumps({
-        "model": {"region_choice": {"detector": str(detector_run / "best"), "hidden": 8}},
+        "model": {"region_choice": {"detector": str(detector_run / "best"), "hidden": 8, "reader": reader,
+                                    "reader_dim": 8}},
         "train": {"stage": "region_choice", "grounding_from": str(source), "epochs": 1, "batch_size": 2,
                   "limit_batches": 2, "validation_images": 2, "warmup_steps": 1, "paraphrase_share": 0.5}}))
     out = tmp_path / "choice"
@@ -181,6 +183,7 @@ def test_the_region_choice_stage_trains_only_the_sentence_head_and_chooses_weigh
     before = load(source)
     choice = trained.config.model.region_choice
     assert choice is not None and len(choice.detector_sha256) == 64 and 0 <= choice.threshold <= 1
+    assert choice.reader == reader
     for name, value in before.model.state_dict().items():  # everything but the new head is the source's
         assert torch.equal(trained.model.state_dict()[name], value), name
     evaluated = CliRunner().invoke(main, ["eval", "grounding", "--data", str(SAMPLE_SIM), "--split", "all",

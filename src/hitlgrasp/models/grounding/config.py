@@ -22,6 +22,15 @@ class RegionChoiceConfig(Section):
     detector: str = "weights/region_detector"
     detector_sha256: str = ""  # of the detector weights the choice was made with; filled in at training
     hidden: Count = 256  # of the head that reads the sentence's classes and relation
+    # what that head reads: the one sentence vector (an MLP), or the encoder's word vectors (word_reader.py:
+    # a small Transformer layer and one attention pool each for subject, object and relation)
+    reader: Literal["sentence", "words"] = "sentence"
+    reader_dim: Count = 128
+    reader_layers: Annotated[int, Field(ge=0, le=4)] = 1
+    # how the word reader names the subject's and object's class: a learnt head, the pooled words' closeness
+    # to each class's training names in the frozen pretrained encoder's space (names training never used
+    # can still land right), or both summed
+    names: Literal["learnt", "prototypes", "both"] = "learnt"
     subject_weight: Annotated[float, Field(ge=0, le=1)] = 0.5
     pair_weight: Annotated[float, Field(ge=0, le=1)] = 0.2
     found_weight: Annotated[float, Field(ge=0, le=1)] = 0.3  # of the best region's subject score in "found"
@@ -78,6 +87,8 @@ class GroundingConfig(Section):
 class GroundingTrainSettings(TrainSettings):
     sentences_per_image: Count = 16  # descriptions drawn per image and step (robot and human phrasings)
     absent_share: Annotated[float, Field(ge=0, lt=1)] = 0.2  # share of them about an object not in the scene
+    # region_choice stage, word reader: share of a sentence's words hidden from it at each step
+    word_dropout: Annotated[float, Field(ge=0, lt=1)] = 0.1
     box_loss_weight: Annotated[float, Field(ge=0)] = 5.0
     # weight of the training-only objectness and object-class losses over every object of an image (0: the
     # published losses alone)

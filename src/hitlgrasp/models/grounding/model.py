@@ -26,15 +26,18 @@ from hitlgrasp.models.grounding.region_choice import (
     RegionScores,
     RegionTable,
     SentenceParts,
+    SentenceReading,
     found_score,
     region_scores,
 )
+from hitlgrasp.models.grounding.word_reader import WordReader, training_names
 from hitlgrasp.structures.scene import CLASSES
 
 IMAGE_MEAN = (0.485, 0.456, 0.406)
 IMAGE_STD = (0.229, 0.224, 0.225)
 COORD_CHANNELS = 8
 TEXT_CACHE = 200_000  # sentences whose frozen-encoder vector is kept (384 floats each for MiniLM)
+WORDS_CACHE = 50_000  # of those, how many also keep their word vectors (for a word reader; about 20 kB each)
 
 
 @dataclass(frozen=True)
@@ -109,8 +112,7 @@ class GroundingModel(nn.Module):
         self.dense_classes = dense_class_heads({int(k): self.visual.out_channels[int(k)] for k in keys}
                                                ) if config.dense_class_head else None
         # reads a sentence's classes and relation, to choose among the region detector's regions (region_choice.py)
-        self.sentence_parts = (SentenceParts(self.text_encoder.out_dim, config.region_choice.hidden)
-                               if config.region_choice else None)
+        self.sentence_parts = self._sentence_reader(config)
         self.register_buffer("anchors", torch.tensor(config.anchors, dtype=torch.float32), persistent=False)
         self.register_buffer("mean", torch.tensor(IMAGE_MEAN).view(1, 3, 1, 1), persistent=False)
         self.register_buffer("std", torch.tensor(IMAGE_STD).view(1, 3, 1, 1), persistent=False)
@@ -118,7 +120,39 @@ class GroundingModel(nn.Module):
         if config.freeze_visual:
             self.visual.requires_grad_(False)
         self._text_cache: OrderedDict[str, Tensor] = OrderedDict()
+        self._words_cache: OrderedDict[str, tuple[Tensor, Tensor]] = OrderedDict()
         self._grids: dict[tuple, Tensor] = {}
+        if self.reads_words and self.sentence_parts.uses_prototypes:
+            self.sentence_parts.set_prototypes(self._name_prototypes())
+
+    def _sentence_reader(self, config: GroundingConfig) -> nn.Module | None:
+        choice = config.region_choice
+        if choice is None:
+            return None
+        if choice.reader == "sentence":
+            return SentenceParts(self.text_encoder.out_dim, choice.hidden)
+        if choice.names != "learnt" and (config.encoder != "bert" or config.bert_trainable_layers):
+            raise ValueError(f"model.region_choice.names {choice.names} needs the frozen pretrained encoder "
+                             "(model.encoder bert, model.bert_trainable_layers 0)")
+        return WordReader(self.text_encoder.out_dim, choice.reader_dim, choice.reader_layers, config.max_tokens,
+                          choice.names)
+
+    @torch.no_grad()
+    def _name_prototypes(self) -> Tensor:
+        """(C, D): per class, the mean over its training names of the frozen encoder's word vectors of the
+        name said alone ([CLS] and [SEP] left out)."""
+        names = training_names()
+        flat = [name for per_class in names for name in per_class]
+        was_training = self.text_encoder.training
+        self.text_encoder.eval()
+        _, tokens, mask = self.text_encoder.encode(flat)
+        self.text_encoder.train(was_training)
+        inner = mask.clone()
+        inner[:, 0] = False
+        inner[torch.arange(len(flat)), mask.sum(1) - 1] = False
+        weight = inner.unsqueeze(2).to(tokens)
+        vectors = iter((tokens * weight).sum(1) / weight.sum(1).clamp(min=1.0))
+        return torch.stack([torch.stack([next(vectors) for _ in per_class]).mean(0) for per_class in names])
 
     # --- text -----------------------------------------------------------------------------------------
     def _freeze_text_encoder(self, config: GroundingConfig) -> None:
@@ -163,21 +197,75 @@ class GroundingModel(nn.Module):
         external = self.external_keys()
         return {k: v for k, v in self.state_dict().items() if k not in external}
 
+    @property
+    def reads_words(self) -> bool:
+        return isinstance(self.sentence_parts, WordReader)
+
+    def clear_text_cache(self) -> None:
+        """Forget every cached sentence (a benchmark that times the text encoder wants this)."""
+        self._text_cache.clear()
+        self._words_cache.clear()
+
+    def _encode_frozen(self, texts: list[str]) -> None:
+        """Run the frozen text encoder once on the texts the caches lack: the sentence vector always, the word
+        vectors too where the sentence head reads them (one pass gives both)."""
+        words = self.reads_words
+        missing = [t for t in dict.fromkeys(texts)
+                   if t not in self._text_cache or (words and t not in self._words_cache)]
+        if not missing:
+            return
+        with torch.no_grad():
+            pooled, tokens, mask = self.text_encoder.encode(missing)
+        for text, vector, row, valid in zip(missing, pooled, tokens, mask):
+            self._text_cache[text] = vector
+            if words:
+                length = int(valid.sum())
+                self._words_cache[text] = (row[:length].clone(), valid[:length].clone())
+
+    @staticmethod
+    def _touch(cache: OrderedDict, texts: list[str], limit: int) -> None:
+        for text in texts:  # least recently used first out, and never a sentence of this batch
+            cache.move_to_end(text)
+        while len(cache) > limit:
+            cache.popitem(last=False)
+
     def sentence_vectors(self, texts: list[str]) -> Tensor:
         if not self.text_frozen:
             return self.text_encoder(texts)
-        cache = self._text_cache
-        missing = [t for t in dict.fromkeys(texts) if t not in cache]
-        if missing:
-            with torch.no_grad():
-                for text, vector in zip(missing, self.text_encoder(missing)):
-                    cache[text] = vector
-        vectors = torch.stack([cache[t] for t in texts])
-        for text in texts:  # least recently used first out, and never a sentence of this batch
-            cache.move_to_end(text)
-        while len(cache) > TEXT_CACHE:
-            cache.popitem(last=False)
+        self._encode_frozen(texts)
+        vectors = torch.stack([self._text_cache[t] for t in texts])
+        self._touch(self._text_cache, texts, TEXT_CACHE)
         return vectors
+
+    def word_vectors(self, texts: list[str]) -> tuple[Tensor, Tensor]:
+        """(N, T, D) token vectors of the text encoder's last layer and their (N, T) mask; a frozen encoder's
+        are cached with the sentence vector, each sentence's own length kept."""
+        if not self.text_frozen:
+            return self.text_encoder.encode(texts)[1:]
+        self._encode_frozen(texts)
+        cache = self._words_cache
+        length = max(len(cache[t][0]) for t in texts)
+        tokens = torch.zeros(len(texts), length, cache[texts[0]][0].shape[1])
+        mask = torch.zeros(len(texts), length, dtype=torch.bool)
+        for row, text in enumerate(texts):
+            vectors, valid = cache[text]
+            tokens[row, : len(vectors)], mask[row, : len(valid)] = vectors, valid
+        self._touch(cache, texts, WORDS_CACHE)
+        return tokens, mask
+
+    def read_sentences(self, texts: list[str]) -> SentenceReading:
+        """The sentence head's subject, object and relation of each sentence."""
+        if self.sentence_parts is None:
+            raise ValueError("this grounding model has no region choice (model.region_choice)")
+        if self.reads_words:
+            return self.sentence_parts(*self.word_vectors(texts))
+        return self.sentence_parts(self.sentence_vectors(texts))
+
+    def sentence_parts_loss(self, texts: list[str], labels: Tensor, word_dropout: float = 0.0) -> Tensor:
+        """The sentence head's cross entropy; ``labels`` (N, 3): subject class, object class, relation id."""
+        if self.reads_words:
+            return self.sentence_parts.loss(*self.word_vectors(texts), *labels.T, word_dropout=word_dropout)
+        return self.sentence_parts.loss(self.sentence_vectors(texts), *labels.T)
 
     def encode_texts(self, texts: list[str]) -> Tensor:
         """(N, embed_dim) L2-normalised sentence vectors."""
@@ -360,9 +448,7 @@ class GroundingModel(nn.Module):
     def region_evidence(self, probs: Tensor, deltas: Tensor, grid: Tensor, texts: list[str],
                         table: RegionTable) -> RegionScores:
         """The factors of region_choice.py for sentences about one image, from :meth:`own_answer`."""
-        if self.sentence_parts is None:
-            raise ValueError("this grounding model has no region choice (model.region_choice)")
-        reading = self.sentence_parts(self.sentence_vectors(texts))
+        reading = self.read_sentences(texts)
         anchor_boxes = torch.stack([self.decode(grid, d) for d in deltas])
         return region_scores(probs[:, :-1], anchor_boxes, reading, RegionTable(table.boxes.to(probs),
                                                                                 table.classes.to(probs)))

@@ -152,8 +152,8 @@ class GroundingTask(TrainingTask):
         if not texts:
             return {"loss_sentence_parts": next(model.sentence_parts.parameters()).sum() * 0.0}
         model.text_encoder.eval()  # frozen: its vectors are the same at every step, so they are cached
-        target = torch.tensor(labels)
-        return {"loss_sentence_parts": model.sentence_parts.loss(model.sentence_vectors(texts), *target.T)}
+        loss = model.sentence_parts_loss(texts, torch.tensor(labels), self.config.train.word_dropout)
+        return {"loss_sentence_parts": loss}
 
     def _frozen_visual_features(self, model: nn.Module, batch: list[GroundingSample],
                                 images: Tensor) -> dict[int, Tensor] | None:
