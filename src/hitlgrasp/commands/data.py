@@ -74,9 +74,12 @@ def generate_command(out: Path, scenes: int, seed: int, domain: str, workers: in
 @click.option("--out", required=True, type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--seed", default=0, show_default=True, type=int)
 @click.option("--per-image", default=2, show_default=True, type=click.IntRange(1, 20))
+@click.option("--phrasing", default="heldout", show_default=True, type=click.Choice(["heldout", "dev"]),
+              help="heldout: to report; dev: the development phrasing, to choose between models.")
 @click.option("--force", is_flag=True, help="Overwrite --out when it exists.")
-def heldout_queries_command(data_root: Path, split: str, out: Path, seed: int, per_image: int, force: bool) -> None:
-    """Write grounding queries in the held-out phrasing (JSON lines for eval grounding --queries)."""
+def heldout_queries_command(data_root: Path, split: str, out: Path, seed: int, per_image: int, phrasing: str,
+                            force: bool) -> None:
+    """Write grounding queries in a phrasing training never sees (JSON lines for eval grounding --queries)."""
     import json
 
     from hitlgrasp.data.heldout_queries import heldout_queries
@@ -87,7 +90,7 @@ def heldout_queries_command(data_root: Path, split: str, out: Path, seed: int, p
         fail(f"{out} exists; pass --force to overwrite it")
     ensure_writable_file(out)
     try:
-        queries = heldout_queries(SceneRecords(data_root, split), seed, per_image)
+        queries = heldout_queries(SceneRecords(data_root, split), seed, per_image, phrasing)
     except DatasetError as err:
         fail([str(p) for p in err.problems])
     except (OSError, ValueError, KeyError) as err:

@@ -1,0 +1,35 @@
+"""The development phrasing is none of the grammar's, the training paraphrases' or the held-out set's."""
+
+import random
+
+from hitlgrasp.language import dev_phrasing, grammar, heldout, paraphrase
+from hitlgrasp.structures.scene import CLASSES
+
+
+def names(module_names: dict[str, tuple[str, ...]]) -> set[str]:
+    return {n for per_class in module_names.values() for n in per_class} - set(CLASSES)
+
+
+def templates(module_templates: dict[str, tuple[str, ...]]) -> set[str]:
+    return {t for per_relation in module_templates.values() for t in per_relation}
+
+
+def test_its_names_are_no_other_phrasings_names():
+    assert set(dev_phrasing.NAMES) == set(CLASSES)
+    own = names(dev_phrasing.NAMES)
+    assert not own & set(grammar.lexicon())
+    assert not own & names(paraphrase.NAMES) and not own & names(heldout.SYNONYMS)
+
+
+def test_its_templates_are_no_other_phrasings_templates():
+    own = templates(dev_phrasing.TEMPLATES)
+    assert set(dev_phrasing.TEMPLATES) == set(heldout.TEMPLATES)
+    grammar_templates = templates(grammar.ROBOT_TEMPLATES) | templates(grammar.HUMAN_TEMPLATES)
+    assert not own & grammar_templates
+    assert not own & templates(paraphrase.TEMPLATES) and not own & templates(heldout.TEMPLATES)
+
+
+def test_sentences_are_seeded_and_vary():
+    a = dev_phrasing.dev_sentence("cup", "left", "box", random.Random(5))
+    assert a == dev_phrasing.dev_sentence("cup", "left", "box", random.Random(5))
+    assert len({dev_phrasing.dev_sentence("cup", "under", "box", random.Random(s)) for s in range(30)}) > 5
