@@ -30,7 +30,7 @@ from hitlgrasp.models.grounding.region_choice import (
     found_score,
     region_scores,
 )
-from hitlgrasp.models.grounding.word_reader import WordReader, training_names
+from hitlgrasp.models.grounding.word_reader import WordReader, name_prototypes
 from hitlgrasp.structures.scene import CLASSES
 
 IMAGE_MEAN = (0.485, 0.456, 0.406)
@@ -123,7 +123,7 @@ class GroundingModel(nn.Module):
         self._words_cache: OrderedDict[str, tuple[Tensor, Tensor]] = OrderedDict()
         self._grids: dict[tuple, Tensor] = {}
         if self.reads_words and self.sentence_parts.uses_prototypes:
-            self.sentence_parts.set_prototypes(self._name_prototypes())
+            self.sentence_parts.set_prototypes(name_prototypes(self.text_encoder))
 
     def _sentence_reader(self, config: GroundingConfig) -> nn.Module | None:
         choice = config.region_choice
@@ -136,23 +136,6 @@ class GroundingModel(nn.Module):
                              "(model.encoder bert, model.bert_trainable_layers 0)")
         return WordReader(self.text_encoder.out_dim, choice.reader_dim, choice.reader_layers, config.max_tokens,
                           choice.names)
-
-    @torch.no_grad()
-    def _name_prototypes(self) -> Tensor:
-        """(C, D): per class, the mean over its training names of the frozen encoder's word vectors of the
-        name said alone ([CLS] and [SEP] left out)."""
-        names = training_names()
-        flat = [name for per_class in names for name in per_class]
-        was_training = self.text_encoder.training
-        self.text_encoder.eval()
-        _, tokens, mask = self.text_encoder.encode(flat)
-        self.text_encoder.train(was_training)
-        inner = mask.clone()
-        inner[:, 0] = False
-        inner[torch.arange(len(flat)), mask.sum(1) - 1] = False
-        weight = inner.unsqueeze(2).to(tokens)
-        vectors = iter((tokens * weight).sum(1) / weight.sum(1).clamp(min=1.0))
-        return torch.stack([torch.stack([next(vectors) for _ in per_class]).mean(0) for per_class in names])
 
     # --- text -----------------------------------------------------------------------------------------
     def _freeze_text_encoder(self, config: GroundingConfig) -> None:

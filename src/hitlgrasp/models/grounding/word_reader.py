@@ -35,6 +35,24 @@ def training_names() -> list[tuple[str, ...]]:
     return [(*class_names(c), *NAMES[c]) for c in CLASSES]
 
 
+@torch.no_grad()
+def name_prototypes(encoder: nn.Module) -> Tensor:
+    """(C, D): per class, the mean over its training names of ``encoder``'s word vectors of the name said
+    alone (the first and last token, [CLS] and [SEP], left out), from the encoder in eval mode."""
+    names = training_names()
+    flat = [name for per_class in names for name in per_class]
+    was_training = encoder.training
+    encoder.eval()
+    _, tokens, mask = encoder.encode(flat)
+    encoder.train(was_training)
+    inner = mask.clone()
+    inner[:, 0] = False
+    inner[torch.arange(len(flat)), mask.sum(1) - 1] = False
+    weight = inner.unsqueeze(2).to(tokens)
+    vectors = iter((tokens * weight).sum(1) / weight.sum(1).clamp(min=1.0))
+    return torch.stack([torch.stack([next(vectors) for _ in per_class]).mean(0) for per_class in names])
+
+
 class WordReader(nn.Module):
     """Subject, object and relation of sentences from (N, T, in_dim) token vectors and their (N, T) mask.
     With prototypes among the ``names``, :meth:`set_prototypes` must give each class's training names in the
