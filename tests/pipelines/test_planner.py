@@ -76,7 +76,8 @@ def test_grounding_reads_the_detectors_pyramid_once_it_has_run(planner):
         top = (slice(None), slice(None), slice(0, value.shape[2] // 4))  # far from the padded bottom edge
         assert torch.allclose(shared[stride][top], value[top], atol=0.02)
     untouched = planner.features(image)  # no detection yet: the model's own encoder, not a detection for it
-    assert torch.equal(untouched.grounding_features("bert")[16], own[16]) and "regions" not in untouched._cache
+    assert torch.allclose(untouched.grounding_features("bert")[16], own[16], atol=1e-4)
+    assert "regions" not in untouched._cache
 
 
 def test_the_committed_grounding_chooses_its_box_among_the_explainers_regions(planner):

@@ -12,6 +12,7 @@ from pathlib import Path
 import torch
 from torch import Tensor, nn
 
+from hitlgrasp.language.bert_inference import FusedBert, supported
 from hitlgrasp.language.words import Vocabulary
 
 
@@ -53,6 +54,7 @@ class BertSentenceEncoder(nn.Module):
             raise TextEncoderError(f"{folder}: a {self.bert.config.model_type} model, not BERT")
         self.pooling, self.layers, self.max_tokens = pooling, layers, max_tokens
         self.out_dim = int(self.bert.config.hidden_size)
+        self._fused = FusedBert(self.bert) if supported(self.bert.config) else None  # inference only
 
     def forward(self, texts: list[str]) -> Tensor:
         return self.encode(texts)[0]
@@ -62,13 +64,16 @@ class BertSentenceEncoder(nn.Module):
         their mask (N, T), [CLS] and [SEP] included, for a head that reads the words."""
         batch = self.tokenizer(texts, padding=True, truncation=True, max_length=self.max_tokens, return_tensors="pt")
         batch = {k: v.to(next(self.bert.parameters()).device) for k, v in batch.items()}
-        out = self.bert(**batch, output_hidden_states=self.pooling == "cls")
-        mask = batch["attention_mask"].bool()
+        if self._fused is not None and not self.bert.training and not torch.is_grad_enabled():
+            states = self._fused.hidden_states(batch["input_ids"], batch["attention_mask"],
+                                               batch.get("token_type_ids"))
+        else:
+            states = self.bert(**batch, output_hidden_states=True).hidden_states
+        last, mask = states[-1], batch["attention_mask"].bool()
         if self.pooling == "cls":
-            return torch.stack(out.hidden_states[-self.layers:]).mean(0)[:, 0], out.last_hidden_state, mask
-        weight = mask.unsqueeze(2).to(out.last_hidden_state)
-        pooled = (out.last_hidden_state * weight).sum(1) / weight.sum(1).clamp(min=1.0)
-        return pooled, out.last_hidden_state, mask
+            return torch.stack(states[-self.layers:]).mean(0)[:, 0], last, mask
+        weight = mask.unsqueeze(2).to(last)
+        return (last * weight).sum(1) / weight.sum(1).clamp(min=1.0), last, mask
 
 
 class TransformerSentenceEncoder(nn.Module):

@@ -65,7 +65,8 @@ def test_a_frozen_encoders_features_are_computed_once_per_image_and_mirror():
     model = task.build_model().eval()  # no dropout, so that two passes over one batch agree
     batch = [train_set[0], train_set[len(train_set) // 2]]  # an image and its mirror
     calls = []
-    model.visual.register_forward_hook(lambda *args: calls.append(1))
+    encode = model.visual_features
+    model.visual_features = lambda images: calls.append(1) or encode(images)
     first = task.batch_loss(model, batch, torch.Generator().manual_seed(0))
     again = task.batch_loss(model, batch, torch.Generator().manual_seed(0))
     assert len(calls) == 1 and len(task._visual_cache) == 2

@@ -129,7 +129,6 @@ def test_inference_folds_batch_norm_and_follows_weight_changes():
         classifier(images, boxes)
     classifier.eval()
     folded = classifier(images, boxes)
-    classifier._fused = None
     with torch.no_grad():
         reference = classifier.head(torch.cat([classifier.body(
             roi_align(images, [square_boxes(boxes[0], classifier.config.margin)], (16, 16), 1.0, 2, True)).mean((2, 3)),

@@ -9,6 +9,7 @@ from torch import Tensor, nn
 from torchvision.models.detection.image_list import ImageList
 from torchvision.ops import nms
 
+from hitlgrasp.models.fast_inference import FastInference
 from hitlgrasp.models.grasp_detector.backbone import build_backbone
 from hitlgrasp.models.grasp_detector.config import GraspDetectorConfig
 from hitlgrasp.models.grasp_detector.kgpn import KnowledgeFusion, build_kgpn
@@ -36,6 +37,7 @@ class GraspDetector(nn.Module):
         c4, c5 = build_backbone(config.backbone, config.channels, config.roi_size, config.head_dim,
                                 config.backbone_weights)
         self.c4 = c4
+        self._c4 = FastInference(c4)  # folded and channels-last when not training
         self.fusion = KnowledgeFusion(c4.out_channels, config.use_k)  # keeps the channel count for C5
         self.rpn = build_kgpn(self.fusion.out_channels, config.anchor_sizes, config.anchor_ratios,
                               config.rpn_batch_per_image,
@@ -47,8 +49,7 @@ class GraspDetector(nn.Module):
         self.register_buffer("std", torch.tensor(IMAGE_STD).view(1, 3, 1, 1), persistent=False)
 
     def _features(self, images: Tensor, k_boxes: list[Tensor | None]) -> tuple[ImageList, Tensor]:
-        x = (images - self.mean) / self.std
-        z = self.c4(x)
+        z = self._c4((images - self.mean) / self.std)
         size = (images.shape[3], images.shape[2])
         fused = self.fusion(z, k_boxes, self.c4.stride, size)
         image_list = ImageList(images, [(images.shape[2], images.shape[3])] * images.shape[0])
@@ -89,7 +90,7 @@ class GraspDetector(nn.Module):
     def image_features(self, images: Tensor) -> Tensor:
         """The backbone's C4 map through the image's half of the fusion conv, before k is fused in: all that
         a re-plan with another k can reuse (:meth:`KnowledgeFusion.visual_part`)."""
-        return self.fusion.visual_part(self.c4((images - self.mean) / self.std))
+        return self.fusion.visual_part(self._c4((images - self.mean) / self.std))
 
     @torch.no_grad()
     def predict_from_features(self, visual: Tensor, image_size: tuple[int, int],

@@ -21,6 +21,7 @@ from hitlgrasp.language.text_encoders import BertSentenceEncoder, TransformerSen
 from hitlgrasp.language.words import Vocabulary
 from hitlgrasp.models.darknet import Residual, build_visual, conv_bn, cut_to_input
 from hitlgrasp.models.dense_classes import dense_class_heads, dense_class_loss
+from hitlgrasp.models.fast_inference import FastInference
 from hitlgrasp.models.grounding.config import GroundingConfig
 from hitlgrasp.models.grounding.region_choice import (
     RegionScores,
@@ -86,12 +87,16 @@ class GroundingModel(nn.Module):
         self.per_cell = len(config.anchors) // len(self.strides)
         e, f = config.embed_dim, config.fusion_dim
         self.visual = build_visual(config.visual, config.channels, config.blocks, config.pyramid)
+        self._visual = FastInference(self.visual)  # folded and channels-last where no gradient reaches it
         self.text_encoder = build_text_encoder(config)
+        # asked of every sentence: walking BERT's modules each time cost more than the grounding head
+        self._text_parameters = list(self.text_encoder.parameters())
         self.text_proj = nn.Sequential(nn.Linear(self.text_encoder.out_dim, e), nn.ReLU(inplace=True), nn.Linear(e, e))
         keys = [str(s) for s in self.strides]
         self.adapter = nn.ModuleDict({k: nn.Sequential(*[Residual(self.visual.out_channels[int(k)])
                                                          for _ in range(config.visual_adapter_blocks)])
                                       for k in keys})
+        self._adapter = {k: FastInference(block) for k, block in self.adapter.items()}  # as self._visual
         self.visual_proj = nn.ModuleDict({k: nn.Conv2d(self.visual.out_channels[int(k)], e, 1) for k in keys})
         # the first fusion layer, a 1x1 conv over [visual | text | coordinates], split into its image part
         # (once per image) and its text part (once per sentence)
@@ -152,7 +157,7 @@ class GroundingModel(nn.Module):
 
     @property
     def text_frozen(self) -> bool:
-        return not any(p.requires_grad for p in self.text_encoder.parameters())
+        return not any(p.requires_grad for p in self._text_parameters)
 
     def train(self, mode: bool = True) -> GroundingModel:
         super().train(mode)
@@ -258,7 +263,7 @@ class GroundingModel(nn.Module):
     # --- image ----------------------------------------------------------------------------------------
     def visual_features(self, images: Tensor) -> dict[int, Tensor]:
         """The visual encoder's output per stride, for (B, 3, H, W) images in [0, 1]."""
-        return self.visual((images - self.mean) / self.std)
+        return self._visual((images - self.mean) / self.std)
 
     def image_features(self, images: Tensor) -> dict[int, Tensor]:
         """Per stride, the image's share of the first fusion layer: (B, fusion_dim, H, W)."""
@@ -282,7 +287,7 @@ class GroundingModel(nn.Module):
     def _fusion_inputs(self, feats: dict[int, Tensor]) -> dict[int, Tensor]:
         out = {}
         for s in self.strides:
-            v = F.normalize(self.visual_proj[str(s)](self.adapter[str(s)](feats[s])), dim=1)
+            v = F.normalize(self.visual_proj[str(s)](self._adapter[str(s)](feats[s])), dim=1)
             coord = coordinate_map(v.shape[2], v.shape[3], v.device).expand(len(v), -1, -1, -1)
             out[s] = self.fuse_image[str(s)](torch.cat([v, coord], dim=1))
         return out

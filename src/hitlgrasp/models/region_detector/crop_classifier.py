@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import torch
 from torch import Tensor, nn
-from torch.nn.utils.fusion import fuse_conv_bn_eval
 from torchvision.ops import box_iou, roi_align
 
+from hitlgrasp.models.fast_inference import FastInference
 from hitlgrasp.models.region_detector.config import CropClassifierConfig
 from hitlgrasp.structures.scene import CLASSES
 
@@ -56,26 +56,7 @@ class CropClassifier(nn.Module):
         self.body = nn.Sequential(*stages)
         self.head = nn.Sequential(nn.Linear(inputs + 2, config.hidden), nn.ReLU(), nn.Dropout(config.dropout),
                                   nn.Linear(config.hidden, len(CLASSES) + 1))
-        self._fused: tuple[tuple[int, ...], nn.Module] | None = None
-
-    def _inference_body(self) -> nn.Module:
-        """In eval mode, the body with batch norm folded into its convolutions, in channels-last layout
-        (about twice as fast on a CPU, same outputs); rebuilt whenever a weight has changed since."""
-        if self.training:
-            return self.body
-        versions = tuple(t._version for t in (*self.body.parameters(), *self.body.buffers()))
-        if self._fused is None or self._fused[0] != versions:
-            stages = []
-            for stage in self.body:
-                layers, folded = list(stage), []
-                while layers:
-                    layer = layers.pop(0)
-                    if isinstance(layer, nn.Conv2d) and layers and isinstance(layers[0], nn.BatchNorm2d):
-                        layer = fuse_conv_bn_eval(layer, layers.pop(0))
-                    folded.append(layer)
-                stages.append(nn.Sequential(*folded))
-            self._fused = (versions, nn.Sequential(*stages).eval().to(memory_format=torch.channels_last))
-        return self._fused[1]
+        self._inference_body = FastInference(self.body)  # folded and channels-last in eval mode
 
     def forward(self, images: Tensor, boxes: list[Tensor], flip: Tensor | None = None) -> Tensor:
         """(sum of boxes, 32) logits; ``images`` (B, 3, H, W) as the detector normalises them, ``boxes`` one
@@ -87,9 +68,7 @@ class CropClassifier(nn.Module):
         crops = roi_align(images, squares, (size, size), spatial_scale=1.0, sampling_ratio=2, aligned=True)
         if flip is not None:
             crops = torch.where(flip[:, None, None, None], crops.flip(-1), crops)
-        if not self.training:
-            crops = crops.contiguous(memory_format=torch.channels_last)
-        pooled = self._inference_body()(crops).mean((2, 3))
+        pooled = self._inference_body(crops).mean((2, 3))
         return self.head(torch.cat([pooled, size_features(torch.cat(boxes).float())], 1))
 
 

@@ -19,6 +19,7 @@ from torchvision.ops import MultiScaleRoIAlign, batched_nms
 
 from hitlgrasp.models.darknet import build_visual
 from hitlgrasp.models.dense_classes import dense_class_heads, dense_class_loss
+from hitlgrasp.models.fast_inference import FastInference
 from hitlgrasp.models.region_detector.config import RegionDetectorConfig
 from hitlgrasp.models.region_detector.crop_classifier import CropClassifier, training_boxes
 from hitlgrasp.structures.scene import CLASSES
@@ -83,6 +84,7 @@ class RegionDetector(nn.Module):
                               if config.dense_class_head else None)
         # a second stage that names each detected region from its own crop (crop_classifier.py)
         self.crop_classifier = CropClassifier(config.crop_classifier) if config.crop_classifier else None
+        self._backbone = FastInference(backbone)  # folded and channels-last when not training
 
     def detector_parameters(self) -> list[nn.Parameter]:
         """Everything but the crop classifier: what the crop classifier's training keeps frozen."""
@@ -135,7 +137,7 @@ class RegionDetector(nn.Module):
         d = self.detector
         sizes = [tuple(image.shape[-2:]) for image in images]
         batch, _ = d.transform(list(images))
-        features = d.backbone(batch.tensors)
+        features = OrderedDict(self._backbone(batch.tensors))  # the traced copy returns a plain dict
         proposals, _ = d.rpn(batch, features)
         detections, _ = d.roi_heads(features, proposals, batch.image_sizes)
         pooled = d.roi_heads.box_roi_pool(features, [det["boxes"] for det in detections], batch.image_sizes)
