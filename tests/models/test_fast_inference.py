@@ -60,3 +60,22 @@ def test_training_and_gradients_go_through_the_network_itself():
     net.zero_grad()
     fast(torch.rand(1, 3, 16, 20))["8"].sum().backward()  # eval mode, but the weights still want gradients
     assert net.first[0].weight.grad is not None and fast._copy is None
+
+
+class Branching(nn.Module):
+    """Control flow on a tensor's values, which torch.fx cannot trace."""
+
+    def __init__(self):
+        super().__init__()
+        self.conv = nn.Conv2d(3, 4, 3, padding=1)
+
+    def forward(self, x):
+        return self.conv(x) if x.mean() > 0.5 else -self.conv(x)
+
+
+def test_a_network_that_cannot_be_traced_runs_as_it_is():
+    net = Branching().eval()
+    fast = FastInference(net)
+    x = torch.rand(1, 3, 8, 8)
+    with torch.no_grad():
+        assert torch.equal(fast(x), net(x)) and fast._copy[1] is None

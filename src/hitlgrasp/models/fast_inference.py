@@ -15,6 +15,7 @@ from typing import Any
 import torch
 from torch import Tensor, nn
 from torch.fx.experimental.optimization import fuse
+from torch.fx.proxy import TraceError
 
 
 def contiguous(out: Any) -> Any:
@@ -53,5 +54,14 @@ class FastInference:
             return self.network(x)  # gradients flow through the network's own weights
         state = self._state()
         if self._copy is None or self._copy[0] != state:
-            self._copy = (state, inference_copy(self.network))
+            self._copy = (state, _copy_or_none(self.network))
+        if self._copy[1] is None:  # a network torch.fx cannot trace runs as it is
+            return self.network(x)
         return contiguous(self._copy[1](x.contiguous(memory_format=torch.channels_last)))
+
+
+def _copy_or_none(network: nn.Module) -> nn.Module | None:
+    try:
+        return inference_copy(network)
+    except (TraceError, TypeError, NotImplementedError, RuntimeError):  # e.g. control flow on a tensor's values
+        return None
