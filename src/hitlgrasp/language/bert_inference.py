@@ -3,7 +3,8 @@
 A person's correction is one short sentence, and Hugging Face's BERT spends most of its time on one such
 sentence in Python between small matrix products. ``nn.TransformerEncoderLayer`` in eval mode runs a whole
 layer as one native call (the fused path), with the same arithmetic: post-norm, exact GELU, the same
-weights. This gives BERT's hidden states up to float rounding, about a third faster on a CPU. The layers
+weights. This gives BERT's hidden states up to float rounding in about three quarters of the time (one
+sentence, timed alone on a 2-core CPU). The layers
 share every weight with the BERT model but the query, key and value matrices, which the fused layer wants
 as one; those are copied again whenever a weight of BERT changes.
 """

@@ -1,6 +1,6 @@
 """Inference copies of convolutional networks for the CPU: batch norm folded into the convolutions before it
-and the channels-last layout, which oneDNN runs about 1.5 to 2 times as fast as the same network as it
-trains, with the same outputs up to float rounding.
+and the channels-last layout, which oneDNN ran 1.3 to 1.9 times as fast as the network as it trains (timed
+alone on a 2-core AVX2 machine; less inside the whole pipeline), with the same outputs up to float rounding.
 
 A :class:`FastInference` holds no weights of its own that a checkpoint would see (it is not a submodule),
 and rebuilds its copy whenever a weight or buffer of the network it follows has changed (a loaded
@@ -63,5 +63,5 @@ class FastInference:
 def _copy_or_none(network: nn.Module) -> nn.Module | None:
     try:
         return inference_copy(network)
-    except (TraceError, TypeError, NotImplementedError, RuntimeError):  # e.g. control flow on a tensor's values
+    except (TraceError, TypeError, RuntimeError):  # e.g. control flow on the values of a tensor
         return None
