@@ -59,6 +59,10 @@ class BertSentenceEncoder(nn.Module):
     def forward(self, texts: list[str]) -> Tensor:
         return self.encode(texts)[0]
 
+    def whole_words(self) -> frozenset[str]:
+        """The words its vocabulary holds whole (not as word pieces): what it knows how to spell."""
+        return frozenset(w for w in self.tokenizer.get_vocab() if w.isalpha() and w.isascii() and w.islower())
+
     def encode(self, texts: list[str]) -> tuple[Tensor, Tensor, Tensor]:
         """The sentence vectors (N, D), and from the same pass the last layer's token vectors (N, T, D) with
         their mask (N, T), [CLS] and [SEP] included, for a head that reads the words."""
@@ -94,6 +98,10 @@ class TransformerSentenceEncoder(nn.Module):
 
     def forward(self, texts: list[str]) -> Tensor:
         return self.encode(texts)[0]
+
+    def whole_words(self) -> frozenset[str]:
+        """Its vocabulary's words: every other word is the unknown token to it."""
+        return frozenset(w for w in self.vocabulary.tokens if w.isalpha())
 
     def encode(self, texts: list[str]) -> tuple[Tensor, Tensor, Tensor]:
         """The sentence vectors (N, D), the output's token vectors (N, T, D) and their mask (N, T)."""

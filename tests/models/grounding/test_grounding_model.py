@@ -101,3 +101,13 @@ def test_text_dropout_acts_in_training_only():
     assert not torch.equal(model.encode_texts(["cup on box"]), model.encode_texts(["cup on box"]))
     model.eval()
     assert torch.equal(model.encode_texts(["cup on box"]), model.encode_texts(["cup on box"]))
+
+
+def test_with_spelling_a_typo_grounds_as_the_word_it_mends_to_and_without_as_typed():
+    image = torch.rand(1, 3, 72, 96)
+    mended = tiny_model(spelling=True).eval()
+    assert mended.mend_spelling(["cup on boxx"]) == ["cup on box"]
+    typo, clean = mended.ground(image, ["cup on boxx"])[0], mended.ground(image, ["cup on box"])[0]
+    assert typo == clean
+    as_typed = tiny_model().eval()
+    assert as_typed.mend_spelling(["cup on boxx"]) == ["cup on boxx"]

@@ -82,6 +82,9 @@ class GroundingConfig(Section):
         (10.5, 29.5), (21.5, 20), (28.5, 28.5), (20.5, 41), (47, 19), (39.5, 32), (32, 45.5), (47, 41), (53.5, 55.5))
     # choose the box among the region detector's regions by what the sentence names (None: the model's own)
     region_choice: RegionChoiceConfig | None = None
+    # inference: mend one-letter typos of words that neither the training text nor the text encoder's
+    # vocabulary holds before a sentence is read (language/spelling.py; chosen on val, docs/grounding.md)
+    spelling: bool = False
 
 
 class GroundingTrainSettings(TrainSettings):
@@ -109,6 +112,8 @@ class GroundingTrainSettings(TrainSettings):
     # region_choice stage: the share of its sentences said as a training paraphrase instead
     # (hitlgrasp.language.paraphrase; none of it is held-out phrasing)
     paraphrase_share: Annotated[float, Field(ge=0, le=1)] = 0.0
+    # region_choice stage: paraphrases from the second, wider hand-written set too (paraphrase.WIDE_NAMES)
+    wide_paraphrases: bool = False
 
 
 class GroundingEvalSettings(Section):

@@ -17,6 +17,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
+from hitlgrasp.language.spelling import SpellingCorrector, training_words
 from hitlgrasp.language.text_encoders import BertSentenceEncoder, TransformerSentenceEncoder
 from hitlgrasp.language.words import Vocabulary
 from hitlgrasp.models.darknet import Residual, build_visual, conv_bn, cut_to_input
@@ -127,6 +128,7 @@ class GroundingModel(nn.Module):
         self._text_cache: OrderedDict[str, Tensor] = OrderedDict()
         self._words_cache: OrderedDict[str, tuple[Tensor, Tensor]] = OrderedDict()
         self._grids: dict[tuple, Tensor] = {}
+        self._speller: SpellingCorrector | None = None
         if self.reads_words and self.sentence_parts.uses_prototypes:
             self.sentence_parts.set_prototypes(name_prototypes(self.text_encoder))
 
@@ -399,6 +401,15 @@ class GroundingModel(nn.Module):
         return losses
 
     # --- inference ------------------------------------------------------------------------------------
+    def mend_spelling(self, texts: list[str]) -> list[str]:
+        """The sentences as the model reads them: with ``model.spelling``, one-letter typos mended against the
+        training text's words and the text encoder's vocabulary; otherwise as given."""
+        if not self.config.spelling:
+            return texts
+        if self._speller is None:
+            self._speller = SpellingCorrector(training_words(), self.text_encoder.whole_words())
+        return [self._speller(text) for text in texts]
+
     @torch.no_grad()
     def ground_features(self, features: dict[int, Tensor], image_index: Tensor, texts: list[str],
                         threshold: float = 0.5, regions: list[RegionTable] | None = None) -> list[GroundingResult]:
@@ -406,6 +417,7 @@ class GroundingModel(nn.Module):
         With ``regions`` (per image of ``features``, in the model's input pixels) and a model that has a
         region choice, the box is chosen among the regions and ``threshold`` applies to the found score of
         region_choice.py (``model.region_choice.threshold`` is the one chosen on val)."""
+        texts = self.mend_spelling(texts)
         probs, deltas, grid, boxes = self.own_answer(features, image_index, texts)
         scores = 1.0 - probs[:, -1]
         choice = self.config.region_choice
