@@ -19,6 +19,7 @@ def test_its_names_are_no_other_phrasings_names():
     own = names(dev_phrasing.NAMES)
     assert not own & set(grammar.lexicon())
     assert not own & names(paraphrase.NAMES) and not own & names(heldout.SYNONYMS)
+    assert not own & names(paraphrase.WIDE_NAMES)
 
 
 def test_its_templates_are_no_other_phrasings_templates():
@@ -27,6 +28,7 @@ def test_its_templates_are_no_other_phrasings_templates():
     grammar_templates = templates(grammar.ROBOT_TEMPLATES) | templates(grammar.HUMAN_TEMPLATES)
     assert not own & grammar_templates
     assert not own & templates(paraphrase.TEMPLATES) and not own & templates(heldout.TEMPLATES)
+    assert not own & templates(paraphrase.WIDE_TEMPLATES)
 
 
 def test_sentences_are_seeded_and_vary():

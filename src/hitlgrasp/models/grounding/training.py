@@ -145,7 +145,7 @@ class GroundingTask(TrainingTask):
             known = [q for q in sample.queries if q.subject is not None and q.object is not None and q.relation]
             for query in rng.sample(known, min(len(known), self.config.train.sentences_per_image)):
                 subject, obj = sample.names[query.subject], sample.names[query.object]
-                said = paraphrase(subject, query.relation, obj, rng) \
+                said = paraphrase(subject, query.relation, obj, rng, self.config.train.wide_paraphrases) \
                     if rng.random() < self.config.train.paraphrase_share else query.text
                 texts.append(said)
                 labels.append((CLASSES.index(subject), CLASSES.index(obj), RELATIONS.index(query.relation)))
