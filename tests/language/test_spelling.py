@@ -20,7 +20,7 @@ def test_the_four_kinds_of_typo_are_mended_to_the_training_words():
     assert mend("the wrnech on the box") == "the wrench on the box"  # swapped letters
     assert mend("the notebok left of the mug") == "the notebook left of the mug"  # dropped letter
     assert mend("the stapler on the bix") == "the stapler on the bix"  # short words: too many neighbours
-    assert mend("The Knife ON the Towek") == "the knife on the towel"  # a wrong letter, and lower case
+    assert mend("The Knife ON the Towek") == "The Knife ON the towel"  # a wrong letter; the rest as typed
 
 
 def test_words_spelt_right_new_words_and_ambiguous_typos_are_left_as_typed():

@@ -19,6 +19,7 @@ LETTERS = "abcdefghijklmnopqrstuvwxyz"
 MIN_LENGTH = 4  # shorter words have too many neighbours one edit away to guess from
 ENDINGS = ("s", "es", "er", "ers", "ed", "ing", "ly")
 WORD = re.compile(r"[a-z]+")
+TYPED_WORD = re.compile(r"[A-Za-z]+")
 
 
 def one_edit(word: str) -> set[str]:
@@ -54,8 +55,13 @@ class SpellingCorrector:
         return found.pop() if len(found) == 1 else word
 
     def __call__(self, text: str) -> str:
-        """The sentence, lower-cased, with each typo mended."""
-        return WORD.sub(lambda m: self.word(m.group(0)), text.lower())
+        """The sentence with each typo mended (in lower case); every other word as typed."""
+        def mend(match: re.Match) -> str:
+            typed = match.group(0)
+            mended = self.word(typed.lower())
+            return typed if mended == typed.lower() else mended
+
+        return TYPED_WORD.sub(mend, text)
 
 
 def words_of(texts: Iterable[str]) -> set[str]:
