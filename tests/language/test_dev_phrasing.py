@@ -4,14 +4,7 @@ import random
 
 from hitlgrasp.language import dev_phrasing, grammar, heldout, paraphrase
 from hitlgrasp.structures.scene import CLASSES
-
-
-def names(module_names: dict[str, tuple[str, ...]]) -> set[str]:
-    return {n for per_class in module_names.values() for n in per_class} - set(CLASSES)
-
-
-def templates(module_templates: dict[str, tuple[str, ...]]) -> set[str]:
-    return {t for per_relation in module_templates.values() for t in per_relation}
+from phrasing_sets import names, templates
 
 
 def test_its_names_are_no_other_phrasings_names():
