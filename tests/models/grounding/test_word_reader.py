@@ -77,3 +77,47 @@ def test_a_sentence_reads_the_same_alone_cached_or_beside_a_longer_one():
 def test_name_prototypes_need_the_frozen_pretrained_encoder():
     with pytest.raises(ValueError, match="names prototypes"):
         word_model(names="prototypes")
+
+
+def test_a_prototype_weight_lets_learnt_names_read_a_name_near_a_class_and_zero_changes_nothing():
+    torch.manual_seed(0)
+    prototypes = torch.randn(len(CLASSES), 16)
+    reader = WordReader(16, 16, 0, 8).eval()
+    cup = CLASSES.index("cup")
+    unseen = (prototypes[cup] + 0.1 * torch.randn(16)).view(1, 1, 16)
+    mask = torch.ones(1, 1, dtype=torch.bool)
+    alone = reader(unseen, mask)
+    reader.set_prototype_weight(3.0)
+    with pytest.raises(RuntimeError, match="never set"):
+        reader(unseen, mask)
+    reader.set_prototypes(prototypes)
+    added = reader(unseen, mask)
+    assert added.subject[0, cup] > alone.subject[0, cup] and int(added.subject.argmax()) == cup
+    assert torch.allclose(added.relation, alone.relation)
+    reader.set_prototype_weight(0.0)
+    assert torch.allclose(reader(unseen, mask).subject, alone.subject)
+    with pytest.raises(ValueError, match="prototypes already"):
+        WordReader(16, 16, 0, 8, names="prototypes").set_prototype_weight(1.0)
+
+
+def test_a_prototype_weight_needs_the_frozen_pretrained_encoder_and_follows_into_the_config():
+    with pytest.raises(ValueError, match="prototype_weight 1.0"):
+        word_model(prototype_weight=1.0)
+    model = word_model()
+    with pytest.raises(ValueError, match="frozen pretrained encoder"):
+        model.set_prototype_weight(1.0)
+    assert model.config.region_choice.prototype_weight == 0.0
+    model.set_prototype_weight(0.0)
+    assert model.config.region_choice.prototype_weight == 0.0
+
+
+def test_a_prototype_weight_set_on_a_built_bert_model_computes_its_prototypes():
+    torch.manual_seed(0)
+    model = GroundingModel(tiny_grounding("bert", model={"region_choice": {"reader": "words"}}).model).eval()
+    before = model.read_sentences(["hand me the brolly"])
+    model.set_prototype_weight(2.0)
+    assert model.config.region_choice.prototype_weight == 2.0
+    assert model.sentence_parts.prototypes.shape == (len(CLASSES), model.text_encoder.out_dim)
+    after = model.read_sentences(["hand me the brolly"])
+    assert not torch.allclose(before.subject, after.subject)
+    assert torch.allclose(before.relation, after.relation)

@@ -68,6 +68,15 @@ def shape_iou(wh: Tensor, anchors: Tensor) -> Tensor:
     return inter / (wh[0] * wh[1] + anchors[:, 0] * anchors[:, 1] - inter)
 
 
+def check_prototypes(config: GroundingConfig) -> None:
+    """Class-name prototypes live in the pretrained encoder's own space: ValueError for any other encoder."""
+    choice = config.region_choice
+    if (choice.names != "learnt" or choice.prototype_weight) and (
+            config.encoder != "bert" or config.bert_trainable_layers):
+        raise ValueError(f"model.region_choice.names {choice.names} (prototype_weight {choice.prototype_weight}) "
+                         "needs the frozen pretrained encoder (model.encoder bert, model.bert_trainable_layers 0)")
+
+
 def build_text_encoder(config: GroundingConfig) -> nn.Module:
     if config.encoder == "bert":
         return BertSentenceEncoder(config.bert_path, config.bert_pooling, max_tokens=config.max_tokens)
@@ -138,11 +147,22 @@ class GroundingModel(nn.Module):
             return None
         if choice.reader == "sentence":
             return SentenceParts(self.text_encoder.out_dim, choice.hidden)
-        if choice.names != "learnt" and (config.encoder != "bert" or config.bert_trainable_layers):
-            raise ValueError(f"model.region_choice.names {choice.names} needs the frozen pretrained encoder "
-                             "(model.encoder bert, model.bert_trainable_layers 0)")
+        check_prototypes(config)
         return WordReader(self.text_encoder.out_dim, choice.reader_dim, choice.reader_layers, config.max_tokens,
-                          choice.names)
+                          choice.names, prototype_weight=choice.prototype_weight)
+
+    def set_prototype_weight(self, weight: float) -> None:
+        """Change the word reader's ``prototype_weight`` (an inference setting) on a built model, as a choice
+        on val does; the config follows."""
+        if not self.reads_words:
+            raise ValueError("a prototype weight needs the word reader (model.region_choice.reader words)")
+        choice = self.config.region_choice.model_copy(update={"prototype_weight": float(weight)})
+        config = self.config.model_copy(update={"region_choice": choice})
+        check_prototypes(config)
+        self.sentence_parts.set_prototype_weight(weight)
+        if self.sentence_parts.uses_prototypes and self.sentence_parts.prototypes is None:
+            self.sentence_parts.set_prototypes(name_prototypes(self.text_encoder))
+        self.config = config
 
     # --- text -----------------------------------------------------------------------------------------
     def _freeze_text_encoder(self, config: GroundingConfig) -> None:

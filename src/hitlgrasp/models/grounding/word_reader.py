@@ -53,13 +53,17 @@ def name_prototypes(encoder: nn.Module) -> Tensor:
     return torch.stack([torch.stack([next(vectors) for _ in per_class]).mean(0) for per_class in names])
 
 
+PROTOTYPE_SCALE = 10.0  # the cosine's scale, where "prototypes" and "both" start training it
+
+
 class WordReader(nn.Module):
     """Subject, object and relation of sentences from (N, T, in_dim) token vectors and their (N, T) mask.
-    With prototypes among the ``names``, :meth:`set_prototypes` must give each class's training names in the
-    encoder's space before the reader is used."""
+    With prototypes among the ``names``, or a ``prototype_weight`` added to learnt names, :meth:`set_prototypes`
+    must give each class's training names in the encoder's space before the reader is used."""
 
     def __init__(self, in_dim: int, dim: int, layers: int, max_tokens: int,
-                 names: Literal["learnt", "prototypes", "both"] = "learnt", heads: int = 4, dropout: float = 0.1):
+                 names: Literal["learnt", "prototypes", "both"] = "learnt", heads: int = 4, dropout: float = 0.1,
+                 prototype_weight: float = 0.0):
         super().__init__()
         self.project = nn.Linear(in_dim, dim)
         self.position = nn.Parameter(torch.zeros(max_tokens, dim))
@@ -72,13 +76,21 @@ class WordReader(nn.Module):
         self.object = nn.Linear(dim + in_dim, len(CLASSES)) if learnt else None
         self.relation = nn.Linear(dim, len(RELATIONS))
         # computed from the encoder itself (not saved), so that they always match the encoder in use
-        self.register_buffer("prototypes", torch.zeros(len(CLASSES), in_dim) if prototypes else None,
-                             persistent=False)
-        self.name_scale = nn.Parameter(torch.tensor(10.0)) if prototypes else None
+        self.register_buffer("prototypes", None, persistent=False)
+        self.name_scale = nn.Parameter(torch.tensor(PROTOTYPE_SCALE)) if prototypes else None
+        self.prototype_weight = 0.0
+        self.set_prototype_weight(prototype_weight)
 
     @property
     def uses_prototypes(self) -> bool:
-        return self.prototypes is not None
+        return self.name_scale is not None or self.prototype_weight > 0
+
+    def set_prototype_weight(self, weight: float) -> None:
+        """The fixed weight of the prototype term added to learnt names (an inference setting: no weight
+        changes; the prototypes must be set before it is used)."""
+        if weight and self.subject is None:
+            raise ValueError("a prototype weight is added to learnt names; these names are prototypes already")
+        self.prototype_weight = float(weight)
 
     def set_prototypes(self, prototypes: Tensor) -> None:
         """(C, in_dim) vectors of each class's names."""
@@ -98,8 +110,11 @@ class WordReader(nn.Module):
 
     def _classes(self, head: nn.Linear | None, pooled: Tensor, words: Tensor) -> Tensor:
         logits = head(torch.cat([pooled, words], 1)) if head is not None else 0.0
-        if self.prototypes is not None:
-            logits = logits + self.name_scale * F.normalize(words, dim=1) @ self.prototypes.T
+        scale = self.name_scale if self.name_scale is not None else PROTOTYPE_SCALE * self.prototype_weight
+        if self.uses_prototypes:
+            if self.prototypes is None:
+                raise RuntimeError("the word reader's name prototypes were never set (set_prototypes)")
+            logits = logits + scale * F.normalize(words, dim=1) @ self.prototypes.T
         return logits
 
     def forward(self, tokens: Tensor, mask: Tensor) -> SentenceReading:
