@@ -96,8 +96,9 @@ def test_a_prototype_weight_lets_learnt_names_read_a_name_near_a_class_and_zero_
     assert torch.allclose(added.relation, alone.relation)
     reader.set_prototype_weight(0.0)
     assert torch.allclose(reader(unseen, mask).subject, alone.subject)
-    with pytest.raises(ValueError, match="prototypes already"):
-        WordReader(16, 16, 0, 8, names="prototypes").set_prototype_weight(1.0)
+    for names in ("prototypes", "both"):
+        with pytest.raises(ValueError, match="prototypes already"):
+            WordReader(16, 16, 0, 8, names=names).set_prototype_weight(1.0)
 
 
 def test_a_prototype_weight_needs_the_frozen_pretrained_encoder_and_follows_into_the_config():

@@ -33,7 +33,7 @@ class RegionChoiceConfig(Section):
     names: Literal["learnt", "prototypes", "both"] = "learnt"
     # with learnt names: add this times 10 times the prototypes' cosine (as "prototypes" reads it) to the
     # learnt head's logits, a fixed term that lets a name training never said land near its class; chosen
-    # on val with the weights below (benchmarks/prototype_weight.py); 0: the learnt head alone
+    # on val with the weights below (benchmarks/region_weights.py); 0: the learnt head alone
     prototype_weight: Annotated[float, Field(ge=0)] = 0.0
     subject_weight: Annotated[float, Field(ge=0, le=1)] = 0.5
     pair_weight: Annotated[float, Field(ge=0, le=1)] = 0.2

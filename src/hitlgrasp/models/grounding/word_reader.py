@@ -88,8 +88,9 @@ class WordReader(nn.Module):
     def set_prototype_weight(self, weight: float) -> None:
         """The fixed weight of the prototype term added to learnt names (an inference setting: no weight
         changes; the prototypes must be set before it is used)."""
-        if weight and self.subject is None:
-            raise ValueError("a prototype weight is added to learnt names; these names are prototypes already")
+        if weight and self.name_scale is not None:
+            raise ValueError("a prototype weight is added to learnt names alone; these names read the prototypes "
+                             "already")
         self.prototype_weight = float(weight)
 
     def set_prototypes(self, prototypes: Tensor) -> None:
