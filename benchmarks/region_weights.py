@@ -57,8 +57,9 @@ def main() -> None:
     weights = args.prototype_weights or [m.region_choice.prototype_weight]
     runs = []
     for weight in weights:
-        model.set_prototype_weight(weight)
-        task.config = task.config.model_copy(update={"model": model.config})
+        if args.prototype_weights:  # a file without the word reader has no prototype weight to change
+            model.set_prototype_weight(weight)
+            task.config = task.config.model_copy(update={"model": model.config})
         metrics = task.validate(model)
         model.config = task.config.model
         row = {"prototype_weight": weight} | {k: round(v, 4) for k, v in metrics.items()}
