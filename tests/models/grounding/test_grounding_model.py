@@ -111,3 +111,11 @@ def test_with_spelling_a_typo_grounds_as_the_word_it_mends_to_and_without_as_typ
     assert typo == clean
     as_typed = tiny_model().eval()
     assert as_typed.mend_spelling(["cup on boxx"]) == ["cup on boxx"]
+
+
+def test_with_wordnet_names_another_name_grounds_as_the_class_name():
+    image = torch.rand(1, 3, 72, 96)
+    named = tiny_model(wordnet_names=True, vocabulary=("<pad>", "<unk>", "pen", "on", "box")).eval()
+    assert named.mend_spelling(["biro on box"]) == ["pen on box"]
+    assert named.ground(image, ["biro on box"])[0] == named.ground(image, ["pen on box"])[0]
+    assert tiny_model().eval().mend_spelling(["biro on box"]) == ["biro on box"]

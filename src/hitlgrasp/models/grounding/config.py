@@ -89,6 +89,9 @@ class GroundingConfig(Section):
     # inference: mend one-letter typos of words that neither the training text nor the text encoder's
     # vocabulary holds before a sentence is read (language/spelling.py; chosen on val, docs/grounding.md)
     spelling: bool = False
+    # inference: other English names of a class (WordNet's, language/wordnet_names.py) read as the class's
+    # name, after ``spelling`` has mended typos (docs/grounding.md)
+    wordnet_names: bool = False
 
 
 class GroundingTrainSettings(TrainSettings):

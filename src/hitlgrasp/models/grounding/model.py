@@ -19,6 +19,7 @@ from torch import Tensor, nn
 
 from hitlgrasp.language.spelling import SpellingCorrector, training_words
 from hitlgrasp.language.text_encoders import BertSentenceEncoder, TransformerSentenceEncoder
+from hitlgrasp.language.wordnet_names import NameMapper
 from hitlgrasp.language.words import Vocabulary
 from hitlgrasp.models.darknet import Residual, build_visual, conv_bn, cut_to_input
 from hitlgrasp.models.dense_classes import dense_class_heads, dense_class_loss
@@ -138,6 +139,7 @@ class GroundingModel(nn.Module):
         self._words_cache: OrderedDict[str, tuple[Tensor, Tensor]] = OrderedDict()
         self._grids: dict[tuple, Tensor] = {}
         self._speller: SpellingCorrector | None = None
+        self._names: NameMapper | None = None
         if self.reads_words and self.sentence_parts.uses_prototypes:
             self.sentence_parts.set_prototypes(name_prototypes(self.text_encoder))
 
@@ -423,12 +425,17 @@ class GroundingModel(nn.Module):
     # --- inference ------------------------------------------------------------------------------------
     def mend_spelling(self, texts: list[str]) -> list[str]:
         """The sentences as the model reads them: with ``model.spelling``, one-letter typos mended against the
-        training text's words and the text encoder's vocabulary; otherwise as given."""
-        if not self.config.spelling:
-            return texts
-        if self._speller is None:
-            self._speller = SpellingCorrector(training_words(), self.text_encoder.whole_words())
-        return [self._speller(text) for text in texts]
+        training text's words and the text encoder's vocabulary; with ``model.wordnet_names``, other names of
+        a class read as the class's name; otherwise as given."""
+        if self.config.spelling:
+            if self._speller is None:
+                self._speller = SpellingCorrector(training_words(), self.text_encoder.whole_words())
+            texts = [self._speller(text) for text in texts]
+        if self.config.wordnet_names:
+            if self._names is None:
+                self._names = NameMapper(training_words())
+            texts = [self._names(text) for text in texts]
+        return texts
 
     @torch.no_grad()
     def ground_features(self, features: dict[int, Tensor], image_index: Tensor, texts: list[str],
