@@ -69,6 +69,7 @@ def test_ground_any_image_file(trained: Path, tmp_path: Path):
     assert result.exit_code == 0, result.output
     answer = json.loads(result.output)
     assert answer["found"] in (True, False) and 0 <= answer["score"] <= 1
+    assert answer["read_as"] == "the cans on the paper"  # the tiny model mends nothing
     if answer["found"]:
         x1, y1, x2, y2 = answer["box"]
         assert 0 <= x1 <= x2 <= 160 and 0 <= y1 <= y2 <= 120  # in the image's own pixels

@@ -123,14 +123,14 @@ def class_senses(wordnet: WordNetNouns) -> dict[str, set[str]]:
     return senses
 
 
-def class_names_table(wordnet: WordNetNouns) -> dict[str, str]:
+def class_names_table(wordnet: WordNetNouns, senses_kept: int = 1) -> dict[str, str]:
     """Every WordNet name of one class (lower case, words split by spaces) mapped to that class."""
     senses = class_senses(wordnet)
     claims: dict[str, set[str]] = defaultdict(set)
     for name, offsets in senses.items():
         for offset in set().union(set(), *(wordnet.below(s) for s in offsets)):
             for lemma in wordnet.lemmas[offset]:
-                if "_" in lemma or (wordnet.senses[lemma][0] == offset and lemma not in wordnet.adjectives):
+                if "_" in lemma or (offset in wordnet.senses[lemma][:senses_kept] and lemma not in wordnet.adjectives):
                     claims[lemma.replace("_", " ")].add(name)
     return {lemma: next(iter(names)) for lemma, names in sorted(claims.items()) if len(names) == 1}
 
@@ -139,8 +139,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("wordnet", type=Path, help="WordNet's dict folder (data.noun, index.noun)")
     parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("--senses", type=int, default=1, help="a one-word name's sense must be among its N most used")
     args = parser.parse_args()
-    table = class_names_table(WordNetNouns(args.wordnet))
+    table = class_names_table(WordNetNouns(args.wordnet), args.senses)
     args.out.write_text("".join(f"{lemma}\t{name}\n" for lemma, name in table.items()), encoding="utf-8")
     print(f"{len(table)} names for {len(set(table.values()))} classes -> {args.out}")
 

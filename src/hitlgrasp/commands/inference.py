@@ -88,7 +88,10 @@ def ground_command(image: Path, text: str, encoder: str, checkpoint: Path | None
         fail(str(err))
     if as_json:
         click.echo(json.dumps(answer))
-    elif answer["found"]:
+        return
+    if answer["read_as"] != text:
+        click.echo(f"read as: {answer['read_as']}")
+    if answer["found"]:
         click.echo(f"found: box {answer['box']} (score {answer['score']:.2f})")
     else:
         click.echo(f"not found: {answer['reason']} (score {answer['score']:.2f})")

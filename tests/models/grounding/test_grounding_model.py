@@ -119,3 +119,13 @@ def test_with_wordnet_names_another_name_grounds_as_the_class_name():
     assert named.mend_spelling(["biro on box"]) == ["pen on box"]
     assert named.ground(image, ["biro on box"])[0] == named.ground(image, ["pen on box"])[0]
     assert tiny_model().eval().mend_spelling(["biro on box"]) == ["biro on box"]
+
+
+def test_ground_image_says_how_it_read_the_sentence():
+    from PIL import Image
+
+    from hitlgrasp.models.grounding.inference import ground_image
+
+    named = tiny_model(wordnet_names=True, vocabulary=("<pad>", "<unk>", "pen", "on", "box")).eval()
+    answer = ground_image(named, Image.new("RGB", (96, 72)), "the Biro on the box", threshold=0.5)
+    assert answer["read_as"] == "the pen on the box" and set(answer) >= {"found", "score"}

@@ -27,18 +27,21 @@ def region_reader(config: Any, use_regions: bool = True) -> Any:
 
 
 def ground_image(model: Any, image: Image.Image, text: str, threshold: float, reader: Any = None) -> dict[str, Any]:
-    """``{"found": True, "box": [x1, y1, x2, y2], "score": s}`` in the image's own pixels, or
-    ``{"found": False, "reason": ..., "score": s}``; with a :class:`RegionReader`, the box is chosen among
-    its detector's regions. Raises SentenceError for a sentence it cannot read."""
+    """``{"found": True, "box": [x1, y1, x2, y2], "score": s, "read_as": ...}`` in the image's own pixels, or
+    ``{"found": False, "reason": ..., "score": s, "read_as": ...}``; ``read_as`` is the sentence as the model
+    read it (typos mended, other names of a class as its name), so a person sees what was understood. With a
+    :class:`RegionReader`, the box is chosen among its detector's regions. Raises SentenceError for a sentence
+    it cannot read."""
     text = check_sentence(text)
     config = model.config
     tensor = image_tensor(image, config.width, config.height)
     regions = None if reader is None else [reader.table(tensor)]
     result = model.ground(tensor[None], [text], threshold=threshold, regions=regions)[0]
+    read_as = model.mend_spelling([text])[0]
     sx, sy = image.width / config.width, image.height / config.height
     x1, y1, x2, y2 = result.box
     if not result.found:
         return {"found": False, "reason": "no object in the image matches the sentence",
-                "score": round(result.score, 4)}
+                "score": round(result.score, 4), "read_as": read_as}
     return {"found": True, "box": [round(x1 * sx, 1), round(y1 * sy, 1), round(x2 * sx, 1), round(y2 * sy, 1)],
-            "score": round(result.score, 4)}
+            "score": round(result.score, 4), "read_as": read_as}
