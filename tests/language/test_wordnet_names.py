@@ -40,3 +40,13 @@ def test_a_mapper_reads_any_table_it_is_given():
 def test_singular_offers_each_plural_form():
     assert {"knife", "knives"} <= set(singular("knives")) and "box" in singular("boxes")
     assert "battery" in singular("batteries") and singular("pen") == ["pen"]
+
+
+def test_with_heads_unknown_words_right_before_a_class_name_are_dropped():
+    read = NameMapper(training_words(), heads=True)
+    assert read("lift the combination pliers, please") == "lift the pliers, please"
+    assert read("the needle nose pliers on the Box") == "the pliers on the Box"
+    assert read("the biro under the open-end wrench") == "the pen under the wrench"  # after the table's names
+    assert "red" in training_words() and read("the red apple") == "the red apple"  # words training said stay
+    assert read("the gizmo on the box") == "the gizmo on the box"  # not before a class's name
+    assert mapper()("lift the combination pliers") == "lift the combination pliers"  # off by default

@@ -16,6 +16,8 @@ from collections.abc import Iterable
 from functools import lru_cache
 from importlib import resources
 
+from hitlgrasp.language.grammar import lexicon
+
 TABLE = "wordnet_names.tsv"
 MAX_WORDS = 4  # the longest name of the table has four words
 WORD = re.compile(r"[a-z0-9]+(?:[-'][a-z0-9]+)*", re.IGNORECASE)
@@ -43,14 +45,23 @@ def singular(word: str) -> list[str]:
 
 
 class NameMapper:
-    """Rewrites other names of a class as the class's name; ``known``: the words training said."""
+    """Rewrites other names of a class as the class's name; ``known``: the words training said. With
+    ``heads``, words training never said are also dropped where they stand right before a class's name
+    ("combination pliers" -> "pliers"): an English compound names its last word, and words the model never
+    read only pull its reading of the name away."""
 
-    def __init__(self, known: Iterable[str], table: dict[str, str] | None = None):
+    def __init__(self, known: Iterable[str], table: dict[str, str] | None = None, heads: bool = False,
+                 class_names: Iterable[str] = ()):
         self.known = frozenset(known)
         self.table = wordnet_table() if table is None else table
+        self.heads = heads
+        self.class_names = frozenset(class_names) or frozenset(lexicon())
+
+    def _is_known(self, word: str) -> bool:
+        return all(part in self.known for part in re.split(r"[-']", word))
 
     def _lookup(self, words: list[str]) -> str | None:
-        if all(w in self.known for w in words):
+        if all(self._is_known(w) for w in words):
             return None  # the model read these words in training; leave their meaning to it
         head = " ".join(words[:-1])
         for last in singular(words[-1]):
@@ -59,8 +70,7 @@ class NameMapper:
                 return name
         return None
 
-    def __call__(self, text: str) -> str:
-        """The sentence with each other name of a class replaced by the class's name, longest names first."""
+    def _renamed(self, text: str) -> str:
         matches = list(WORD.finditer(text))
         words = [m.group(0).lower() for m in matches]
         pieces, start, k = [], 0, 0
@@ -74,3 +84,25 @@ class NameMapper:
             else:
                 k += 1
         return "".join(pieces) + text[start:]
+
+    def _starts_name(self, words: list[str], k: int) -> bool:
+        return any(" ".join(words[k:k + n]) in self.class_names for n in range(1, MAX_WORDS + 1))
+
+    def _without_modifiers(self, text: str) -> str:
+        matches = list(WORD.finditer(text))
+        words = [m.group(0).lower() for m in matches]
+        pieces, start, k = [], 0, 0
+        while k < len(words):
+            end = k
+            while end < len(words) and not self._is_known(words[end]):
+                end += 1
+            if end > k and end < len(words) and self._starts_name(words, end):
+                pieces.append(text[start:matches[k].start()])
+                start, k = matches[end].start(), end
+            k += 1
+        return "".join(pieces) + text[start:]
+
+    def __call__(self, text: str) -> str:
+        """The sentence with each other name of a class replaced by the class's name, longest names first."""
+        text = self._renamed(text)
+        return self._without_modifiers(text) if self.heads else text

@@ -129,3 +129,8 @@ def test_ground_image_says_how_it_read_the_sentence():
     named = tiny_model(wordnet_names=True, vocabulary=("<pad>", "<unk>", "pen", "on", "box")).eval()
     answer = ground_image(named, Image.new("RGB", (96, 72)), "the Biro on the box", threshold=0.5)
     assert answer["read_as"] == "the pen on the box" and set(answer) >= {"found", "score"}
+
+
+def test_with_name_heads_alone_only_unknown_modifiers_are_dropped():
+    heads = tiny_model(name_heads=True).eval()
+    assert heads.mend_spelling(["combination pliers on biro box"]) == ["pliers on box"]

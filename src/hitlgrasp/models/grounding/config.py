@@ -92,6 +92,8 @@ class GroundingConfig(Section):
     # inference: other English names of a class (WordNet's, language/wordnet_names.py) read as the class's
     # name, after ``spelling`` has mended typos (docs/grounding.md)
     wordnet_names: bool = False
+    # inference: words training never said, right before a class's name, dropped ("combination pliers")
+    name_heads: bool = False
 
 
 class GroundingTrainSettings(TrainSettings):

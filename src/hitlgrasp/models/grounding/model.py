@@ -426,14 +426,16 @@ class GroundingModel(nn.Module):
     def mend_spelling(self, texts: list[str]) -> list[str]:
         """The sentences as the model reads them: with ``model.spelling``, one-letter typos mended against the
         training text's words and the text encoder's vocabulary; with ``model.wordnet_names``, other names of
-        a class read as the class's name; otherwise as given."""
+        a class read as the class's name; with ``model.name_heads``, unknown words before a class's name
+        dropped; otherwise as given."""
         if self.config.spelling:
             if self._speller is None:
                 self._speller = SpellingCorrector(training_words(), self.text_encoder.whole_words())
             texts = [self._speller(text) for text in texts]
-        if self.config.wordnet_names:
+        if self.config.wordnet_names or self.config.name_heads:
             if self._names is None:
-                self._names = NameMapper(training_words())
+                self._names = NameMapper(training_words(), None if self.config.wordnet_names else {},
+                                         heads=self.config.name_heads)
             texts = [self._names(text) for text in texts]
         return texts
 
