@@ -106,19 +106,19 @@ def test_text_dropout_acts_in_training_only():
 def test_with_spelling_a_typo_grounds_as_the_word_it_mends_to_and_without_as_typed():
     image = torch.rand(1, 3, 72, 96)
     mended = tiny_model(spelling=True).eval()
-    assert mended.mend_spelling(["cup on boxx"]) == ["cup on box"]
+    assert mended.sentences_as_read(["cup on boxx"]) == ["cup on box"]
     typo, clean = mended.ground(image, ["cup on boxx"])[0], mended.ground(image, ["cup on box"])[0]
     assert typo == clean
     as_typed = tiny_model().eval()
-    assert as_typed.mend_spelling(["cup on boxx"]) == ["cup on boxx"]
+    assert as_typed.sentences_as_read(["cup on boxx"]) == ["cup on boxx"]
 
 
 def test_with_wordnet_names_another_name_grounds_as_the_class_name():
     image = torch.rand(1, 3, 72, 96)
     named = tiny_model(wordnet_names=True, vocabulary=("<pad>", "<unk>", "pen", "on", "box")).eval()
-    assert named.mend_spelling(["biro on box"]) == ["pen on box"]
+    assert named.sentences_as_read(["biro on box"]) == ["pen on box"]
     assert named.ground(image, ["biro on box"])[0] == named.ground(image, ["pen on box"])[0]
-    assert tiny_model().eval().mend_spelling(["biro on box"]) == ["biro on box"]
+    assert tiny_model().eval().sentences_as_read(["biro on box"]) == ["biro on box"]
 
 
 def test_ground_image_says_how_it_read_the_sentence():
@@ -133,4 +133,4 @@ def test_ground_image_says_how_it_read_the_sentence():
 
 def test_with_name_heads_alone_only_unknown_modifiers_are_dropped():
     heads = tiny_model(name_heads=True).eval()
-    assert heads.mend_spelling(["combination pliers on biro box"]) == ["pliers on box"]
+    assert heads.sentences_as_read(["combination pliers on biro box"]) == ["pliers on box"]

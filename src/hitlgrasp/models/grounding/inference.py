@@ -37,7 +37,7 @@ def ground_image(model: Any, image: Image.Image, text: str, threshold: float, re
     tensor = image_tensor(image, config.width, config.height)
     regions = None if reader is None else [reader.table(tensor)]
     result = model.ground(tensor[None], [text], threshold=threshold, regions=regions)[0]
-    read_as = model.mend_spelling([text])[0]
+    read_as = model.sentences_as_read([text])[0]
     sx, sy = image.width / config.width, image.height / config.height
     x1, y1, x2, y2 = result.box
     if not result.found:

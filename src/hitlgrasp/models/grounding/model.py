@@ -423,7 +423,7 @@ class GroundingModel(nn.Module):
         return losses
 
     # --- inference ------------------------------------------------------------------------------------
-    def mend_spelling(self, texts: list[str]) -> list[str]:
+    def sentences_as_read(self, texts: list[str]) -> list[str]:
         """The sentences as the model reads them: with ``model.spelling``, one-letter typos mended against the
         training text's words and the text encoder's vocabulary; with ``model.wordnet_names``, other names of
         a class read as the class's name; with ``model.name_heads``, unknown words before a class's name
@@ -446,7 +446,7 @@ class GroundingModel(nn.Module):
         With ``regions`` (per image of ``features``, in the model's input pixels) and a model that has a
         region choice, the box is chosen among the regions and ``threshold`` applies to the found score of
         region_choice.py (``model.region_choice.threshold`` is the one chosen on val)."""
-        texts = self.mend_spelling(texts)
+        texts = self.sentences_as_read(texts)
         probs, deltas, grid, boxes = self.own_answer(features, image_index, texts)
         scores = 1.0 - probs[:, -1]
         choice = self.config.region_choice

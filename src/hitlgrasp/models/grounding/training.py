@@ -211,7 +211,7 @@ class GroundingTask(TrainingTask):
         for i, table in enumerate(self._val_tables):
             sample = self.val_set[i]
             queries = with_absent_queries(sample)
-            texts = model.mend_spelling([q.text for q in queries])  # as the model reads them at inference
+            texts = model.sentences_as_read([q.text for q in queries])  # as the model reads them at inference
             features = model.image_features(sample.image[None])
             probs, deltas, grid, own = model.own_answer(features, torch.zeros(len(texts), dtype=torch.long), texts)
             scores = model.region_evidence(probs, deltas, grid, texts, table)
