@@ -57,6 +57,11 @@ class NameMapper:
         self.heads = heads
         self.class_names = frozenset(class_names) or frozenset(lexicon())
 
+    @staticmethod
+    def _words(text: str) -> tuple[list[re.Match], list[str]]:
+        matches = list(WORD.finditer(text))
+        return matches, [m.group(0).lower() for m in matches]
+
     def _is_known(self, word: str) -> bool:
         return all(part in self.known for part in re.split(r"[-']", word))
 
@@ -71,8 +76,7 @@ class NameMapper:
         return None
 
     def _renamed(self, text: str) -> str:
-        matches = list(WORD.finditer(text))
-        words = [m.group(0).lower() for m in matches]
+        matches, words = self._words(text)
         pieces, start, k = [], 0, 0
         while k < len(words):
             for length in range(min(MAX_WORDS, len(words) - k), 0, -1):
@@ -89,8 +93,7 @@ class NameMapper:
         return any(" ".join(words[k:k + n]) in self.class_names for n in range(1, MAX_WORDS + 1))
 
     def _without_modifiers(self, text: str) -> str:
-        matches = list(WORD.finditer(text))
-        words = [m.group(0).lower() for m in matches]
+        matches, words = self._words(text)
         pieces, start, k = [], 0, 0
         while k < len(words):
             end = k
