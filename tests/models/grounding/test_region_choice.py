@@ -17,6 +17,7 @@ from hitlgrasp.models.grounding.region_choice import (
     found_score,
     region_scores,
     relation_fits,
+    voted_with_own,
 )
 from hitlgrasp.models.region_detector.model import Regions
 from hitlgrasp.structures.scene import CLASSES
@@ -96,8 +97,9 @@ class FixedReading(torch.nn.Module):
                                torch.full((n, len(RELATIONS)), 0.25))
 
 
-def choosing_model(subject: int) -> GroundingModel:
-    choice = RegionChoiceConfig(subject_weight=0.9, pair_weight=0.0, found_weight=0.0, min_mass=0.0)
+def choosing_model(subject: int, own_box_weight: float = 0.0) -> GroundingModel:
+    choice = RegionChoiceConfig(subject_weight=0.9, pair_weight=0.0, found_weight=0.0, min_mass=0.0,
+                                own_box_weight=own_box_weight)
     torch.manual_seed(0)
     model = GroundingModel(tiny_grounding(model={"vocabulary": VOCABULARY, "region_choice": choice}).model).eval()
     model.sentence_parts = FixedReading(subject)
@@ -116,6 +118,27 @@ def test_with_regions_the_box_is_the_region_of_the_class_the_sentence_names():
     assert model.ground(image, ["cup on box"], regions=[table])[0].box == (2.0, 2.0, 30.0, 30.0)
     no_regions = RegionTable(torch.zeros(0, 4), torch.zeros(0, len(CLASSES)))
     assert model.ground(image, ["cup on box"], regions=[no_regions])[0].box == own.box
+
+
+def test_a_chosen_region_is_moved_towards_the_models_own_box_only_where_the_two_agree():
+    chosen = torch.tensor([[10.0, 10, 50, 50], [10, 10, 50, 50]])
+    own = torch.tensor([[20.0, 10, 60, 50], [70, 70, 90, 90]])  # IoU 0.6 with its region; the second: none
+    voted = voted_with_own(chosen, own, 0.25, 0.3)
+    assert voted[0].tolist() == [12.5, 10.0, 52.5, 50.0]
+    assert voted[1].tolist() == chosen[1].tolist()
+    assert voted_with_own(chosen, own, 0.25, 0.7).tolist() == chosen.tolist()  # IoU 0.6 is under 0.7
+    assert voted_with_own(chosen, own, 0.0, 0.3) is chosen
+
+
+def test_with_box_voting_the_box_said_lies_between_the_region_and_the_models_own_box():
+    model = choosing_model(CUP)
+    image = torch.rand(1, 3, 72, 96)
+    own = model.ground(image, ["cup on box"])[0].box
+    region = torch.tensor(own) + torch.tensor([4.0, 0, 4, 0])  # the same object, a little to the right
+    table = RegionTable(region[None], one_hot(CUP)[None])
+    assert model.ground(image, ["cup on box"], regions=[table])[0].box == pytest.approx(tuple(region.tolist()))
+    voted = choosing_model(CUP, own_box_weight=0.5).ground(image, ["cup on box"], regions=[table])[0].box
+    assert voted == pytest.approx(tuple((region - torch.tensor([2.0, 0, 2, 0])).tolist()), abs=1e-4)
 
 
 def evidence(subject_right: bool, present: bool = True) -> Evidence:

@@ -43,6 +43,11 @@ class RegionChoiceConfig(Section):
     # each region's score for every class (the crop classifier's reading), not only for the classes the
     # detector offered it as (region_choice.RegionTable.from_regions)
     every_class: bool = False
+    # box voting of the chosen region with the one-stage model's own box: where the two overlap with IoU at
+    # least ``own_box_iou``, the box said is (1 - w) times the region's plus w times the model's own, two
+    # estimates of one object's edges (the region's alone can sit just under IoU 0.5); 0: the region's alone
+    own_box_weight: Annotated[float, Field(ge=0, le=1)] = 0.0
+    own_box_iou: Annotated[float, Field(ge=0, le=1)] = 0.3
 
 
 class GroundingConfig(Section):

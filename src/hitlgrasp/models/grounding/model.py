@@ -32,6 +32,7 @@ from hitlgrasp.models.grounding.region_choice import (
     SentenceReading,
     found_score,
     region_scores,
+    voted_with_own,
 )
 from hitlgrasp.models.grounding.word_reader import WordReader, name_prototypes
 from hitlgrasp.structures.scene import CLASSES
@@ -459,7 +460,8 @@ class GroundingModel(nn.Module):
                 if evidence.mass.shape[1] == 0:
                     continue
                 pick, trusted = evidence.choose(choice.subject_weight, choice.pair_weight, choice.min_mass)
-                chosen = regions[image].boxes.to(boxes)[pick]
+                chosen = voted_with_own(regions[image].boxes.to(boxes)[pick], boxes[rows], choice.own_box_weight,
+                                     choice.own_box_iou)
                 boxes[rows] = torch.where(trusted[:, None], chosen, boxes[rows])
         return [GroundingResult(tuple(box), score, score >= threshold)
                 for box, score in zip(boxes.tolist(), scores.tolist())]

@@ -151,6 +151,15 @@ def region_scores(anchor_probs: Tensor, anchor_boxes: Tensor, reading: SentenceR
     return RegionScores(mass, subject, pair)
 
 
+def voted_with_own(chosen: Tensor, own: Tensor, weight: float, min_iou: float) -> Tensor:
+    """(N, 4): each chosen region's box moved ``weight`` of the way to the model's own box for that sentence,
+    where the two overlap with IoU at least ``min_iou`` (they then mark one object's edges twice)."""
+    if weight == 0 or not len(chosen):
+        return chosen
+    agree = box_iou(chosen, own).diagonal() >= min_iou
+    return torch.where(agree[:, None], (1 - weight) * chosen + weight * own, chosen)
+
+
 def found_score(absent_prob: Tensor, scores: RegionScores, weight: float) -> Tensor:
     """(1 - p(not in the scene))^(1 - w) * (the best region's subject score)^w, per sentence: a sentence
     about a class that no region shows is less likely to be about anything here."""

@@ -48,6 +48,9 @@ class RegionDetectorConfig(Section):
     score_threshold: Unit = 0.05
     nms_threshold: Unit = 0.5
     detections_per_image: Count = 30
+    # box voting at inference (box_voting.py): each box kept by the per-class NMS becomes the score-weighted
+    # mean of the boxes of its class it suppressed (IoU >= nms_threshold) and itself
+    box_voting: bool = False
     # a training-only 1x1 head naming every pyramid cell's class (train.class_map_weight)
     dense_class_head: bool = False
     # a second stage naming each detected region from its own crop (trained by train.stage "crop_classifier")

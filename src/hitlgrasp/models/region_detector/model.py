@@ -20,6 +20,7 @@ from torchvision.ops import MultiScaleRoIAlign, batched_nms
 from hitlgrasp.models.darknet import build_visual
 from hitlgrasp.models.dense_classes import dense_class_heads, dense_class_loss
 from hitlgrasp.models.fast_inference import FastInference
+from hitlgrasp.models.region_detector.box_voting import VotingRoIHeads
 from hitlgrasp.models.region_detector.config import RegionDetectorConfig
 from hitlgrasp.models.region_detector.crop_classifier import CropClassifier, training_boxes
 from hitlgrasp.structures.scene import CLASSES
@@ -79,6 +80,8 @@ class RegionDetector(nn.Module):
             rpn_pre_nms_top_n_test=2 * config.rpn_post_nms_test, rpn_post_nms_top_n_test=config.rpn_post_nms_test,
             box_batch_size_per_image=config.rois_per_image, box_score_thresh=config.score_threshold,
             box_nms_thresh=config.nms_threshold, box_detections_per_img=config.detections_per_image)
+        if config.box_voting:  # the same module and parameters, with a voting postprocess (box_voting.py)
+            self.detector.roi_heads.__class__ = VotingRoIHeads
         # training only: every pyramid cell's class, taught by segmentation maps (see dense_classes)
         self.dense_classes = (dense_class_heads(dict.fromkeys((int(level) for level in LEVELS), config.pyramid))
                               if config.dense_class_head else None)
