@@ -48,9 +48,10 @@ class RegionDetectorConfig(Section):
     score_threshold: Unit = 0.05
     nms_threshold: Unit = 0.5
     detections_per_image: Count = 30
-    # box voting at inference (box_voting.py): each box kept by the per-class NMS becomes the score-weighted
-    # mean of the boxes of its class it suppressed (IoU >= nms_threshold) and itself
-    box_voting: bool = False
+    # box voting at inference (box_voting.py): each box kept by the per-class NMS as the score-weighted mean of
+    # the boxes of its class it suppressed (IoU >= nms_threshold) and itself; "crops": only the crop classifier
+    # reads the voted boxes, the detections keep the box head's; "detections": the detections are voted too
+    box_voting: Literal["none", "crops", "detections"] = "none"
     # a training-only 1x1 head naming every pyramid cell's class (train.class_map_weight)
     dense_class_head: bool = False
     # a second stage naming each detected region from its own crop (trained by train.stage "crop_classifier")

@@ -80,8 +80,9 @@ class RegionDetector(nn.Module):
             rpn_pre_nms_top_n_test=2 * config.rpn_post_nms_test, rpn_post_nms_top_n_test=config.rpn_post_nms_test,
             box_batch_size_per_image=config.rois_per_image, box_score_thresh=config.score_threshold,
             box_nms_thresh=config.nms_threshold, box_detections_per_img=config.detections_per_image)
-        if config.box_voting:  # the same module and parameters, with a voting postprocess (box_voting.py)
+        if config.box_voting != "none":  # the same module and parameters, with a voting postprocess
             self.detector.roi_heads.__class__ = VotingRoIHeads
+            self.detector.roi_heads.detections_voted = config.box_voting == "detections"
         # training only: every pyramid cell's class, taught by segmentation maps (see dense_classes)
         self.dense_classes = (dense_class_heads(dict.fromkeys((int(level) for level in LEVELS), config.pyramid))
                               if config.dense_class_head else None)
@@ -146,22 +147,25 @@ class RegionDetector(nn.Module):
         pooled = d.roi_heads.box_roi_pool(features, [det["boxes"] for det in detections], batch.image_sizes)
         vectors = d.roi_heads.box_head(pooled)
         if self.crop_classifier is not None:
-            detections, vectors = self._renamed(batch.tensors, detections, vectors)
+            crops = self.detector.roi_heads.voted if self.config.box_voting == "crops" else None
+            detections, vectors = self._renamed(batch.tensors, detections, vectors, crops)
         vectors = vectors.split([len(det["boxes"]) for det in detections])
         detections = d.transform.postprocess(detections, batch.image_sizes, sizes)
         regions = [Regions(det["boxes"], det["labels"] - 1, det["scores"], vec, det.get("class_scores"))
                    for det, vec in zip(detections, vectors)]
         return regions, {int(level): value for level, value in features.items()}
 
-    def _renamed(self, images: Tensor, detections: list[dict[str, Tensor]], vectors: Tensor
-                 ) -> tuple[list[dict[str, Tensor]], Tensor]:
+    def _renamed(self, images: Tensor, detections: list[dict[str, Tensor]], vectors: Tensor,
+                 crop_boxes: list[Tensor] | None = None) -> tuple[list[dict[str, Tensor]], Tensor]:
         """Each detection (box b, class c, score s) scored again as s^(1-w) p(c|b)^w with the crop
         classifier's p and ``crop_weight`` w, and also offered as each of the crop classifier's
         ``labels_per_region`` likeliest classes for b, scored the same way; duplicates that now share a
         class are suppressed. Returns the detections (each with every class's score of its box,
-        ``class_scores``) and the vectors (their source region's) that remain."""
+        ``class_scores``) and the vectors (their source region's) that remain. ``crop_boxes`` (per image, one
+        per detection): where the crop classifier crops instead of the detections' own boxes."""
         c = self.crop_classifier.config
-        crop = self.crop_classifier(images, [det["boxes"] for det in detections]).softmax(1)[:, 1:]
+        crops = crop_boxes if crop_boxes is not None else [det["boxes"] for det in detections]
+        crop = self.crop_classifier(images, crops).softmax(1)[:, 1:]
         top = min(c.labels_per_region, len(CLASSES))
         renamed, kept, start = [], [], 0
         for det in detections:
