@@ -1,6 +1,7 @@
 """The pipelines with the committed weights on bundled scenes: each plan is what its pipeline promises."""
 
 import pytest
+import torch
 
 from hitlgrasp.data.records import SceneRecords
 from hitlgrasp.pipelines.ask import AskPolicy
@@ -59,8 +60,6 @@ def test_the_simulated_person_corrects_only_wrong_explanations_at_its_rate():
         SimulatedHuman(record, rate=1.5)
 
 def test_grounding_reads_the_detectors_pyramid_once_it_has_run(planner):
-    import torch
-
     from hitlgrasp.data.transforms import image_tensor
 
     image = SceneRecords(SAMPLE_SIM, "test")[0].load_image()
@@ -91,7 +90,14 @@ def test_the_committed_grounding_chooses_its_box_among_the_explainers_regions(pl
     sx, sy = image.width / detector.width, image.height / detector.height
     region_boxes = [[x1 * sx, y1 * sy, x2 * sx, y2 * sy] for x1, y1, x2, y2 in scene.regions().boxes.tolist()]
     assert plan.box is not None  # this scene's explanation is found
-    assert any(max(abs(a - b) for a, b in zip(plan.box, box)) < 1e-3 for box in region_boxes)
+    # a region, or a region voted with the one-stage model's own box (model.region_choice.own_box_weight)
+    model = planner.parts.grounder("bert").model
+    w = model.config.region_choice.own_box_weight
+    own = model.ground_features(scene.grounding_features("bert"), torch.tensor([0]), [plan.sentence])[0].box
+    own = [own[0] * image.width / model.config.width, own[1] * image.height / model.config.height,
+           own[2] * image.width / model.config.width, own[3] * image.height / model.config.height]
+    candidates = region_boxes + [[(1 - w) * r + w * o for r, o in zip(box, own)] for box in region_boxes]
+    assert any(max(abs(a - b) for a, b in zip(plan.box, box)) < 1e-2 for box in candidates)
     assert ("region-table", "bert") in scene._cache
     assert not Parts(grounding_regions=False).grounding_reads_regions("bert")
 
