@@ -37,6 +37,8 @@ def main() -> None:
     parser.add_argument("--detector", nargs="+", default=["weights/region_detector"])
     parser.add_argument("--threads", type=int, default=2)
     args = parser.parse_args()
+    if len(set(args.detector)) < len(args.detector):
+        parser.error("--detector names a detector twice")
     torch.set_num_threads(args.threads)
     loaded = load(args.checkpoint)
     model, config = loaded.model.eval(), loaded.config
@@ -75,6 +77,7 @@ def detected_regions(path: Path, data: Path, split: str, width: int, height: int
     c = detector.config
     scale = torch.tensor([width / c.width, height / c.height] * 2)
     return {record.image_id: found.boxes.float() * scale for record, found in split_regions(data, split, detector, sha)}
+
 
 if __name__ == "__main__":
     main()
