@@ -3,12 +3,13 @@ plan with the scene graph (the "graph" signal), and a person's correction re-pla
 features (ground the new sentence, grasp its box; target 30 ms).
 
     .venv/bin/python benchmarks/pipeline_speed.py --data data/sim [--threads 2] [--own-grounding-encoder]
-        [--own-grounding-box] [--stages]
+        [--own-grounding-box] [--no-grasp-flip] [--stages]
 
 By default the grounding model reads the region detector's pyramid, as the pipelines do; with
---own-grounding-encoder it runs its own copy of that encoder. With --stages each scene runs a second
-time, step by step, to say where the time goes (the steps are the ones ``Planner.scene_text`` and
-``Planner.replan`` take, in their order).
+--own-grounding-encoder it runs its own copy of that encoder; with --no-grasp-flip K-GPN reads the image
+alone, not also its mirror image (its checkpoint's test-time flip, which the pipelines follow). With
+--stages each scene runs a second time, step by step, to say where the time goes (the steps are the ones
+``Planner.scene_text`` and ``Planner.replan`` take, in their order).
 """
 
 from __future__ import annotations
@@ -72,10 +73,12 @@ def main() -> None:
     parser.add_argument("--own-grounding-encoder", action="store_true")
     parser.add_argument("--own-grounding-box", action="store_true",
                         help="the grounding model's own box, not chosen among the detector's regions")
+    parser.add_argument("--no-grasp-flip", action="store_true", help="K-GPN without its test-time flip")
     parser.add_argument("--stages", action="store_true", help="also time each step of the scene and re-plan")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
-    planner = Planner(Parts(share_encoder=not args.own_grounding_encoder, grounding_regions=not args.own_grounding_box))
+    planner = Planner(Parts(share_encoder=not args.own_grounding_encoder, grounding_regions=not args.own_grounding_box,
+                            flip_grasps=False if args.no_grasp_flip else None))
     records = SceneRecords(args.data, args.split)
     grounding_model = planner.parts.grounder("bert").model
     scene_times, graph_times, replan_times = [], [], []

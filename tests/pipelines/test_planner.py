@@ -117,3 +117,23 @@ def test_the_graph_signal_reads_the_scene_graphs_graspability_of_the_chosen_obje
     assert asked.asked and asked.confidence == pytest.approx(planner.graph_score(scene, own.box))
     both = planner.ask(scene, lambda e: None, AskPolicy("grasp_graph", 1.01))
     assert both.confidence == pytest.approx(own.top_grasp_score * planner.graph_score(scene, own.box))
+
+
+def test_the_pipelines_grasp_with_the_flip_their_k_gpn_was_evaluated_with():
+    from hitlgrasp.data.transforms import image_tensor
+    from hitlgrasp.pipelines.parts import Parts
+
+    image = SceneRecords(SAMPLE_SIM, "test")[0].load_image()
+    box = [60.0, 60.0, 140.0, 130.0]
+    flipped, plain = Planner(), Planner(Parts(flip_grasps=False))
+    assert flipped.parts.grasp_flip(True) and not flipped.parts.grasp_flip(False)  # as the weights' eval says
+    model = flipped.parts.grasp_detector(True)
+    c = model.config
+    x = image_tensor(image, c.width, c.height)[None]
+    k = [torch.tensor([box[0] * c.width / image.width, box[1] * c.height / image.height,
+                       box[2] * c.width / image.width, box[3] * c.height / image.height])]
+    for planner, flip in ((flipped, True), (plain, False)):
+        grasps = planner.grasps(planner.features(image), box)
+        expected = model.predict(x, k, top=planner.top, flip_test=flip)[0]
+        assert len(grasps) == len(expected) > 0
+        assert all(abs(a.score - b.score) < 1e-4 for a, b in zip(grasps, expected))

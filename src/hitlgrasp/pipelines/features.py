@@ -60,9 +60,14 @@ class SceneFeatures:
         return c.height, c.width
 
     def grasp_features(self, with_k: bool) -> Tensor:
+        """The grasp backbone's features of the image, (1, C, H, W); with the detector's test-time flip
+        (``Parts.grasp_flip``), of the image and its mirror image, (2, C, H, W), in one pass."""
         def make() -> Tensor:
             model = self.parts.grasp_detector(with_k)
             height, width = self.grasp_input_size(with_k)
-            return model.image_features(image_tensor(self.image, width, height)[None])
+            image = image_tensor(self.image, width, height)[None]
+            if self.parts.grasp_flip(with_k):
+                image = torch.cat([image, image.flip(3)])
+            return model.image_features(image)
 
         return self.memo(f"grasp-{with_k}", make)

@@ -29,6 +29,8 @@ class Parts:
     share_encoder: bool = True
     # a grounding model with a region choice chooses its box among the explainer's regions (region_choice.py)
     grounding_regions: bool = True
+    # the grasp detector's test-time flip: None follows each checkpoint's ``eval.flip_test``
+    flip_grasps: bool | None = None
     _loaded: dict[str, Any] = field(default_factory=dict, repr=False)
 
     def _load(self, key: str, stem: Path, task: str) -> Any:
@@ -73,8 +75,18 @@ class Parts:
         choice = self.grounder(encoder).model.config.region_choice
         return choice is not None and choice.detector_sha256 == self.explainer().captioner.config.detector_sha256
 
+    def _grasp(self, with_k: bool) -> Any:
+        return self._load("kgpn" if with_k else "end2end", self.kgpn if with_k else self.end2end, "grasp")
+
     def grasp_detector(self, with_k: bool) -> Any:
-        return self._load("kgpn" if with_k else "end2end", self.kgpn if with_k else self.end2end, "grasp").model
+        return self._grasp(with_k).model
+
+    def grasp_flip(self, with_k: bool) -> bool:
+        """Whether the grasp detector reads each image with its mirror image (``flip_grasps``, else as its
+        checkpoint was evaluated)."""
+        if self.flip_grasps is not None:
+            return self.flip_grasps
+        return bool(self._grasp(with_k).config.eval.flip_test)
 
     def scene_graph_model(self) -> Any:
         return self._load("scenegraph", self.scene_graph, "scenegraph").model

@@ -89,7 +89,9 @@ class Planner:
         if with_k and box is not None:
             sx, sy = width / scene.image.width, height / scene.image.height
             k = [torch.tensor([box[0] * sx, box[1] * sy, box[2] * sx, box[3] * sy])]
-        return model.predict_from_features(scene.grasp_features(with_k), (height, width), k, top=self.top)[0]
+        visual = scene.grasp_features(with_k)
+        return model.predict_from_features(visual[:1], (height, width), k, top=self.top,
+                                           mirrored_visual=visual[1:] if len(visual) > 1 else None)[0]
 
     def ground(self, scene: SceneFeatures, text: str, encoder: str) -> tuple[Box, float, bool]:
         """(box in image pixels, score, found) of a sentence, from the cached visual features."""

@@ -62,3 +62,16 @@ def test_flip_test_changes_the_scores_and_keeps_them_ranked(setup):
     assert 0 < len(flipped) <= 5
     assert [p.score for p in flipped] == sorted((p.score for p in flipped), reverse=True)
     assert [p.score for p in flipped] != [p.score for p in plain]
+
+
+def test_the_flip_from_cached_features_is_predicts_flip(setup):
+    model, sample = setup
+    k = [sample.object_boxes[0]]
+    image = sample.image[None]
+    visual = model.image_features(torch.cat([image, image.flip(3)]))
+    size = tuple(image.shape[2:])
+    cached = model.predict_from_features(visual[:1], size, k, top=5, mirrored_visual=visual[1:])[0]
+    direct = model.predict(image, k, top=5, flip_test=True)[0]
+    assert len(cached) == len(direct) > 0
+    for a, b in zip(cached, direct):
+        assert abs(a.score - b.score) < 1e-4 and abs(a.grasp.x - b.grasp.x) < 1e-2

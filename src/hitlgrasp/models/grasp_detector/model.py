@@ -94,15 +94,18 @@ class GraspDetector(nn.Module):
 
     @torch.no_grad()
     def predict_from_features(self, visual: Tensor, image_size: tuple[int, int],
-                              k_boxes: list[Tensor | None] | None = None, top: int | None = None
-                              ) -> list[list[GraspPrediction]]:
+                              k_boxes: list[Tensor | None] | None = None, top: int | None = None,
+                              mirrored_visual: Tensor | None = None) -> list[list[GraspPrediction]]:
         """:meth:`predict` from :meth:`image_features` of images of ``image_size`` (height, width): a
-        correction's re-plan costs k's part of the fusion and the two heads, not the backbone."""
+        correction's re-plan costs k's part of the fusion and the two heads, not the backbone. With
+        ``mirrored_visual``, the features of the mirror images, it is :meth:`predict`'s ``flip_test``."""
         k_list = self._k(k_boxes, len(visual))
         height, width = image_size
         fused = self.fusion.with_k(visual, k_list, self.c4.stride, (width, height))
+        mirrored = (None if mirrored_visual is None else
+                    self.fusion.with_k(mirrored_visual, mirror_k(k_list, width), self.c4.stride, (width, height)))
         image_list = ImageList(visual.new_zeros(len(visual), 3, height, width), [(height, width)] * len(visual))
-        return self._ranked(image_list, fused, k_list, None, width, top)
+        return self._ranked(image_list, fused, k_list, mirrored, width, top)
 
     @torch.no_grad()
     def predict(self, images: Tensor, k_boxes: list[Tensor | None] | None = None, top: int | None = None,
