@@ -22,8 +22,7 @@ from torchvision.ops import box_iou
 
 from hitlgrasp.data.grasp_dataset import GraspDataset
 from hitlgrasp.evaluation.grasp_eval import make_query
-from hitlgrasp.models.grasp_detector.training import detected_box
-from hitlgrasp.models.region_detector.cache import load_detector, split_regions
+from hitlgrasp.models.grasp_detector.training import detected_box, split_region_boxes
 from hitlgrasp.paths import DEFAULT_GRASP_WEIGHTS
 from hitlgrasp.registry import load
 from hitlgrasp.structures.grasp import matches_any
@@ -43,7 +42,7 @@ def main() -> None:
     loaded = load(args.checkpoint)
     model, config = loaded.model.eval(), loaded.config
     m = config.model
-    regions = [detected_regions(Path(path), args.data, args.split, m.width, m.height) for path in args.detector]
+    regions = [split_region_boxes(args.data, args.split, path, m.width, m.height) for path in args.detector]
     data = GraspDataset(args.data, args.split, m.width, m.height)
     names = ["labelled", *args.detector]
     hits, overlap = dict.fromkeys(names, 0), dict.fromkeys(args.detector, 0.0)
@@ -70,13 +69,6 @@ def main() -> None:
         print(f"  with {name}'s box: R@1 {100.0 * hits[name] / scored:.1f}, mean IoU with the labelled box "
               f"{overlap[name] / scored:.3f}")
 
-
-def detected_regions(path: Path, data: Path, split: str, width: int, height: int) -> dict[str, torch.Tensor]:
-    """Each image's detected boxes of the detector at ``path``, at K-GPN's input size."""
-    detector, sha = load_detector(path)
-    c = detector.config
-    scale = torch.tensor([width / c.width, height / c.height] * 2)
-    return {record.image_id: found.boxes.float() * scale for record, found in split_regions(data, split, detector, sha)}
 
 
 if __name__ == "__main__":

@@ -51,14 +51,24 @@ def detected_box(regions: Tensor | None, k: Tensor, min_iou: float = 0.5) -> Ten
 def training_region_boxes(data: Path, config: GraspRunConfig) -> RegionBoxes:
     """The region detector's boxes (``train.k_detector``) of every training image and its mirror image, in
     K-GPN's input pixels; detected once and cached (region_detector/cache.py)."""
+    m = config.model
+    return {(image_id, mirrored): boxes
+            for mirrored in (False, True)
+            for image_id, boxes in split_region_boxes(data, "train", config.train.k_detector, m.width, m.height,
+                                                      mirrored).items()}
+
+
+def split_region_boxes(data: Path, split: str, detector_name: str | Path, width: int, height: int,
+                       mirrored: bool = False) -> dict[str, Tensor]:
+    """Each image's boxes from the region detector ``detector_name`` (of the mirror images with
+    ``mirrored``), scaled to a ``width`` x ``height`` input; detected once and cached."""
     from hitlgrasp.models.region_detector.cache import load_detector, split_regions
 
-    detector, sha = load_detector(config.train.k_detector)
-    c, m = detector.config, config.model
-    scale = torch.tensor([m.width / c.width, m.height / c.height] * 2)
-    return {(record.image_id, mirrored): regions.boxes.float() * scale
-            for mirrored in (False, True)
-            for record, regions in split_regions(data, "train", detector, sha, mirrored=mirrored)}
+    detector, sha = load_detector(detector_name)
+    c = detector.config
+    scale = torch.tensor([width / c.width, height / c.height] * 2)
+    return {record.image_id: regions.boxes.float() * scale
+            for record, regions in split_regions(data, split, detector, sha, mirrored=mirrored)}
 
 
 class GraspTask(TrainingTask):
