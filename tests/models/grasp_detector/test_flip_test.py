@@ -75,3 +75,29 @@ def test_the_flip_from_cached_features_is_predicts_flip(setup):
     assert len(cached) == len(direct) > 0
     for a, b in zip(cached, direct):
         assert abs(a.score - b.score) < 1e-4 and abs(a.grasp.x - b.grasp.x) < 1e-2
+
+
+def test_flip_of_the_best_proposals_only_averages_those_and_keeps_the_rest(setup):
+    """``flip_proposals`` N: the N best proposals by the image's own score get the full flip's outputs, the
+    others the image's own (what the flip costs falls with N; the committed N was chosen on val)."""
+    model, sample = setup
+    width = sample.image.shape[2]
+    proposals = torch.tensor([[10.0, 10.0, 30.0, 22.0], [40.0, 30.0, 60.0, 50.0], [5.0, 40.0, 25.0, 70.0],
+                              [50.0, 5.0, 70.0, 15.0]])
+    k = sample.object_boxes[0]
+    image = sample.image[None]
+    with torch.no_grad():
+        _, both = model._features(torch.cat([image, image.flip(3)]), [k] + mirror_k([k], width))
+        own = model.roi_head.predict(both[:1], [proposals], [k])[0]
+        full = model.roi_head.predict(both[:1], [proposals], [k], both[1:], width)[0]
+        model.roi_head.flip_proposals = 2
+        try:
+            some = model.roi_head.predict(both[:1], [proposals], [k], both[1:], width)[0]
+        finally:
+            model.roi_head.flip_proposals = 0
+    best = own["score"].topk(2).indices
+    rest = torch.tensor([i for i in range(len(proposals)) if i not in best.tolist()])
+    for name in ("score", "grasp_conf", "boxes", "classes"):
+        assert torch.allclose(some[name][best].float(), full[name][best].float(), atol=1e-5), name
+        assert torch.allclose(some[name][rest].float(), own[name][rest].float(), atol=1e-5), name
+    assert not torch.allclose(full["score"][rest], own["score"][rest])

@@ -44,6 +44,9 @@ class GraspDetectorConfig(Section):
     roi_size: Count = 7
     head_dim: Count = 256
     detections_per_image: Count = 20
+    # the test-time flip scores only this many of each image's best proposals again in the mirror image; the
+    # rest keep the image's own outputs (0: all of them, twice the second stage's work)
+    flip_proposals: Annotated[int, Field(ge=0)] = 0
     output_nms: Share = 0.3
     tiou_threshold: Share = 0.5
     iou_threshold: Share = 0.5

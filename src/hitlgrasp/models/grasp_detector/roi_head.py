@@ -24,6 +24,15 @@ def mirror_k(k_boxes: list[Tensor | None], width: int) -> list[Tensor | None]:
     return [None if k is None else flip_boxes(k[None], width)[0] for k in k_boxes]
 
 
+def _starts(proposals: list[Tensor]) -> list[int]:
+    """Where each image's proposals begin among all images' proposals, concatenated."""
+    starts, total = [], 0
+    for p in proposals:
+        starts.append(total)
+        total += len(p)
+    return starts
+
+
 def square_context(boxes: Tensor, context: float) -> Tensor:
     centre = (boxes[:, :2] + boxes[:, 2:]) / 2
     half = (boxes[:, 2:] - boxes[:, :2]).max(dim=1, keepdim=True).values * (context / 2)
@@ -38,6 +47,7 @@ class GraspRoIHead(nn.Module):
         self.positives, self.negatives = config.roi_positives, config.roi_negatives
         self.hard_negatives = min(config.roi_hard_negatives, config.roi_negatives)
         self.tiou_threshold = config.tiou_threshold
+        self.flip_proposals = config.flip_proposals
         self.matcher = Matcher(config.iou_threshold, config.iou_threshold, allow_low_quality_matches=False)
         self.box_coder = BoxCoder((10.0, 10.0, 5.0, 5.0))
         self.orientation = nn.Linear(c5.out_dim, NUM_ANGLE_CLASSES)
@@ -133,16 +143,34 @@ class GraspRoIHead(nn.Module):
         outputs over both views (test-time flip: training flips images too, so both views are familiar)."""
         probs, surface, boxes = self._outputs(fmap, proposals, k_boxes)
         if mirrored is not None:
-            m_probs, m_surface, m_boxes = self._outputs(mirrored, [flip_boxes(p, width) for p in proposals],
+            rows = self._flip_rows(probs, surface, [len(p) for p in proposals])
+            chosen = proposals if rows is None else [p[r] for p, r in zip(proposals, rows)]
+            m_probs, m_surface, m_boxes = self._outputs(mirrored, [flip_boxes(p, width) for p in chosen],
                                                         mirror_k(k_boxes, width))
-            probs = (probs + m_probs[:, MIRRORED_CLASS.to(probs.device)]) / 2
-            surface = None if surface is None else (surface + m_surface) / 2
-            boxes = (boxes + flip_boxes(m_boxes, width)) / 2
+            m_probs, m_boxes = m_probs[:, MIRRORED_CLASS.to(probs.device)], flip_boxes(m_boxes, width)
+            if rows is None:
+                probs, boxes = (probs + m_probs) / 2, (boxes + m_boxes) / 2
+                surface = None if surface is None else (surface + m_surface) / 2
+            else:
+                at = torch.cat([r + start for r, start in zip(rows, _starts(proposals))])
+                probs, boxes = probs.clone(), boxes.clone()
+                probs[at], boxes[at] = (probs[at] + m_probs) / 2, (boxes[at] + m_boxes) / 2
+                if surface is not None:
+                    surface = surface.clone()
+                    surface[at] = (surface[at] + m_surface) / 2
         conf = self._confidences(probs, surface)
         conf["boxes"] = boxes
         sizes = [len(p) for p in proposals]
         per_image = {name: values.split(sizes) for name, values in conf.items()}
         return [{name: parts[i] for name, parts in per_image.items()} for i in range(len(proposals))]
+
+    def _flip_rows(self, probs: Tensor, surface: Tensor | None, sizes: list[int]) -> list[Tensor] | None:
+        """Per image, the rows (within its proposals) of its ``flip_proposals`` best-scoring proposals by the
+        image's own outputs; None where the flip scores every proposal again."""
+        if not self.flip_proposals or all(size <= self.flip_proposals for size in sizes):
+            return None
+        scores = self._confidences(probs, surface)["score"].split(sizes)
+        return [s.topk(min(self.flip_proposals, len(s))).indices for s in scores]
 
     def _outputs(self, fmap: Tensor, proposals: list[Tensor],
                  k_boxes: list[Tensor | None]) -> tuple[Tensor, Tensor | None, Tensor]:
