@@ -69,6 +69,30 @@ def test_the_crop_classifier_names_every_detection_and_duplicates_merge():
     assert (regions.class_scores.argmax(1) == 5).all()
 
 
+def test_only_the_best_detections_are_cropped_and_the_rest_keep_the_box_heads_class_and_score():
+    torch.manual_seed(0)
+    settings = {**TINY, "score_threshold": 0.0, "crop_classifier": {**TINY_CROPS, "max_crops": 2}}
+    config = RegionDetectorConfig.model_validate_json(json.dumps(settings))
+    model = RegionDetector(config).eval()
+    model.detector.roi_heads.score_thresh = 0.0
+    head = model.crop_classifier.head[-1]
+    with torch.no_grad():  # every crop: class 5, surely
+        head.weight.zero_()
+        head.bias.fill_(-10.0)
+        head.bias[5 + 1] = 10.0
+    image = torch.rand(1, 3, 72, 96)
+    seen: list[int] = []
+    classify = model.crop_classifier.forward
+    model.crop_classifier.forward = lambda images, boxes, flip=None: seen.append(sum(map(len, boxes))) or classify(
+        images, boxes, flip)
+    regions = model.detect(image)[0]
+    assert seen == [2]
+    uncropped = regions.labels != 5  # the box head's own classes, scored as it scored them
+    assert uncropped.any() and (regions.labels == 5).sum() <= 2
+    assert torch.allclose(regions.class_scores[uncropped].sum(1), regions.scores[uncropped])
+    assert (regions.scores[:-1] >= regions.scores[1:]).all()
+
+
 def _write_config(path: Path, model: dict, train: dict) -> Path:
     path.write_text(json.dumps({"model": model, "train": {"epochs": 1, "batch_size": 2, "limit_batches": 2,
                                                           "validation_images": 2, "warmup_steps": 1, **train}}))

@@ -27,6 +27,9 @@ class CropClassifierConfig(Section):
     # how much the crop classifier's log-probabilities count against the box head's (1: only the crops)
     crop_weight: Annotated[float, Field(ge=0, le=1)] = 1.0
     labels_per_region: Count = 1  # a region becomes a detection of each of its this many likeliest classes
+    # inference: only each image's this many best detections are cropped and named again; the others keep the
+    # box head's class and score (0: all of them). The crops are most of the detector's time.
+    max_crops: Annotated[int, Field(ge=0)] = 0
 
 
 class RegionDetectorConfig(Section):

@@ -165,12 +165,15 @@ class RegionDetector(nn.Module):
         per detection): where the crop classifier crops instead of the detections' own boxes."""
         c = self.crop_classifier.config
         crops = crop_boxes if crop_boxes is not None else [det["boxes"] for det in detections]
-        crop = self.crop_classifier(images, crops).softmax(1)[:, 1:]
+        cropped = [len(b) if not c.max_crops else min(c.max_crops, len(b)) for b in crops]
+        # torchvision returns each image's detections best first, so the first ones are its best
+        crop = self.crop_classifier(images, [b[:n] for b, n in zip(crops, cropped)]).softmax(1)[:, 1:]
+        crop_parts = crop.split(cropped)
         top = min(c.labels_per_region, len(CLASSES))
         renamed, kept, start = [], [], 0
-        for det in detections:
+        for det, read in zip(detections, crop_parts):
             end = start + len(det["boxes"])
-            probs = crop[start:end]
+            probs = _with_uncropped(read, det["labels"] - 1, det["scores"])
             classes = torch.cat([det["labels"][:, None] - 1, probs.topk(top, dim=1).indices], 1)
             rows = torch.arange(len(probs)).repeat_interleave(classes.shape[1])
             label = classes.flatten()
@@ -185,3 +188,13 @@ class RegionDetector(nn.Module):
             kept.append(vectors[start:end][rows[keep]])
             start = end
         return renamed, torch.cat(kept)
+
+
+def _with_uncropped(probs: Tensor, classes: Tensor, scores: Tensor) -> Tensor:
+    """The crop classifier's class probabilities of an image's first detections, and for the detections it did
+    not crop a row that keeps the box head's class and score through s^(1-w) p^w: p = s at that class."""
+    if len(probs) == len(scores):
+        return probs
+    rest = probs.new_zeros(len(scores) - len(probs), probs.shape[1])
+    rest[torch.arange(len(rest)), classes[len(probs):]] = scores[len(probs):].to(probs)
+    return torch.cat([probs, rest])
