@@ -83,8 +83,12 @@ def test_only_the_best_detections_are_cropped_and_the_rest_keep_the_box_heads_cl
     image = torch.rand(1, 3, 72, 96)
     seen: list[int] = []
     classify = model.crop_classifier.forward
-    model.crop_classifier.forward = lambda images, boxes, flip=None: seen.append(sum(map(len, boxes))) or classify(
-        images, boxes, flip)
+
+    def counting(images, boxes, flip=None):
+        seen.append(sum(map(len, boxes)))
+        return classify(images, boxes, flip)
+
+    model.crop_classifier.forward = counting
     regions = model.detect(image)[0]
     assert seen == [2]
     uncropped = regions.labels != 5  # the box head's own classes, scored as it scored them

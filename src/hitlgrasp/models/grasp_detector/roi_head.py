@@ -24,15 +24,6 @@ def mirror_k(k_boxes: list[Tensor | None], width: int) -> list[Tensor | None]:
     return [None if k is None else flip_boxes(k[None], width)[0] for k in k_boxes]
 
 
-def _starts(proposals: list[Tensor]) -> list[int]:
-    """Where each image's proposals begin among all images' proposals, concatenated."""
-    starts, total = [], 0
-    for p in proposals:
-        starts.append(total)
-        total += len(p)
-    return starts
-
-
 def square_context(boxes: Tensor, context: float) -> Tensor:
     centre = (boxes[:, :2] + boxes[:, 2:]) / 2
     half = (boxes[:, 2:] - boxes[:, :2]).max(dim=1, keepdim=True).values * (context / 2)
@@ -142,33 +133,28 @@ class GraspRoIHead(nn.Module):
         ``mirrored``, the feature map of the mirror images (``width`` pixels wide), averages each region's
         outputs over both views (test-time flip: training flips images too, so both views are familiar)."""
         probs, surface, boxes = self._outputs(fmap, proposals, k_boxes)
+        sizes = [len(p) for p in proposals]
         if mirrored is not None:
-            rows = self._flip_rows(probs, surface, [len(p) for p in proposals])
-            chosen = proposals if rows is None else [p[r] for p, r in zip(proposals, rows)]
-            m_probs, m_surface, m_boxes = self._outputs(mirrored, [flip_boxes(p, width) for p in chosen],
-                                                        mirror_k(k_boxes, width))
-            m_probs, m_boxes = m_probs[:, MIRRORED_CLASS.to(probs.device)], flip_boxes(m_boxes, width)
-            if rows is None:
-                probs, boxes = (probs + m_probs) / 2, (boxes + m_boxes) / 2
-                surface = None if surface is None else (surface + m_surface) / 2
-            else:
-                at = torch.cat([r + start for r, start in zip(rows, _starts(proposals))])
-                probs, boxes = probs.clone(), boxes.clone()
-                probs[at], boxes[at] = (probs[at] + m_probs) / 2, (boxes[at] + m_boxes) / 2
-                if surface is not None:
-                    surface = surface.clone()
-                    surface[at] = (surface[at] + m_surface) / 2
+            rows = self._flip_rows(probs, surface, sizes)
+            m_probs, m_surface, m_boxes = self._outputs(
+                mirrored, [flip_boxes(p[r], width) for p, r in zip(proposals, rows)], mirror_k(k_boxes, width))
+            at = torch.cat([r + sum(sizes[:i]) for i, r in enumerate(rows)])  # the same rows among all images'
+            probs, boxes = probs.clone(), boxes.clone()
+            probs[at] = (probs[at] + m_probs[:, MIRRORED_CLASS.to(probs.device)]) / 2
+            boxes[at] = (boxes[at] + flip_boxes(m_boxes, width)) / 2
+            if surface is not None:
+                surface = surface.clone()
+                surface[at] = (surface[at] + m_surface) / 2
         conf = self._confidences(probs, surface)
         conf["boxes"] = boxes
-        sizes = [len(p) for p in proposals]
         per_image = {name: values.split(sizes) for name, values in conf.items()}
         return [{name: parts[i] for name, parts in per_image.items()} for i in range(len(proposals))]
 
-    def _flip_rows(self, probs: Tensor, surface: Tensor | None, sizes: list[int]) -> list[Tensor] | None:
-        """Per image, the rows (within its proposals) of its ``flip_proposals`` best-scoring proposals by the
-        image's own outputs; None where the flip scores every proposal again."""
-        if not self.flip_proposals or all(size <= self.flip_proposals for size in sizes):
-            return None
+    def _flip_rows(self, probs: Tensor, surface: Tensor | None, sizes: list[int]) -> list[Tensor]:
+        """Per image, the rows (within its proposals) that the flip scores again: its ``flip_proposals`` best
+        by the image's own outputs, or all of them in order (``flip_proposals`` 0)."""
+        if not self.flip_proposals:
+            return [torch.arange(size, device=probs.device) for size in sizes]
         scores = self._confidences(probs, surface)["score"].split(sizes)
         return [s.topk(min(self.flip_proposals, len(s))).indices for s in scores]
 
