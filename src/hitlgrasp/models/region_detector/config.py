@@ -59,6 +59,10 @@ class RegionDetectorConfig(Section):
     dense_class_head: bool = False
     # a second stage naming each detected region from its own crop (trained by train.stage "crop_classifier")
     crop_classifier: CropClassifierConfig | None = None
+    # a copy of the box head as the detector trained it, which gives each region's vector (what the captioner,
+    # scene graph and grounding learnt to read), so that the box head proper can be trained on (train.stage
+    # "box_head") to place and name the detections better without changing what a region's vector means
+    vector_head: bool = False
 
 
 class RegionDetectorTrainSettings(TrainSettings):
@@ -67,8 +71,9 @@ class RegionDetectorTrainSettings(TrainSettings):
     # model.dense_class_head; 0: none)
     class_map_weight: Annotated[float, Field(ge=0)] = 0.0
     # "detector": the Faster R-CNN; "crop_classifier": only the crop classifier, on top of the frozen detector
-    # of train.detector_from (a detector checkpoint, whose model settings this run keeps)
-    stage: Literal["detector", "crop_classifier"] = "detector"
+    # of train.detector_from (a detector checkpoint, whose model settings this run keeps); "box_head": only the
+    # box head and its class and box layers, on that detector's frozen encoder and RPN (model.vector_head on)
+    stage: Literal["detector", "crop_classifier", "box_head"] = "detector"
     detector_from: str | None = None
     # more generated roots to learn from, every image of each (and its mirror): scenes of another seed, never
     # the val or test images of the root trained on

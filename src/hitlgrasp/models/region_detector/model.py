@@ -88,11 +88,26 @@ class RegionDetector(nn.Module):
                               if config.dense_class_head else None)
         # a second stage that names each detected region from its own crop (crop_classifier.py)
         self.crop_classifier = CropClassifier(config.crop_classifier) if config.crop_classifier else None
+        # the box head as the detector trained it, for the region vectors, once the box head trains on
+        self.vector_head = TwoMLPHead(config.pyramid * 7 * 7, config.feature_dim) if config.vector_head else None
         self._backbone = FastInference(backbone)  # folded and channels-last when not training
 
-    def detector_parameters(self) -> list[nn.Parameter]:
-        """Everything but the crop classifier: what the crop classifier's training keeps frozen."""
-        return [p for name, p in self.named_parameters() if not name.startswith("crop_classifier.")]
+    def box_head_parameters(self) -> list[nn.Parameter]:
+        """The box head and its class and box layers: what train.stage "box_head" trains."""
+        heads = self.detector.roi_heads
+        return [*heads.box_head.parameters(), *heads.box_predictor.parameters()]
+
+    def box_head_loss(self, images: Tensor, targets: list[dict[str, Tensor]]) -> dict[str, Tensor]:
+        """The box head's class and box losses on the proposals that the frozen encoder and RPN make at test
+        time (with the true boxes added, as torchvision samples them), so that it learns on what it will see."""
+        d = self.detector
+        d.backbone.eval()  # frozen: batch norm keeps its statistics; the RPN gives its test-time proposals
+        d.rpn.eval()
+        with torch.no_grad():
+            batch, scaled = d.transform(list(images), [dict(t) for t in targets])
+            features = OrderedDict(self._backbone(batch.tensors))
+            proposals, _ = d.rpn(batch, features)
+        return d.roi_heads(features, proposals, batch.image_sizes, scaled)[1]
 
     def crop_loss(self, images: Tensor, targets: list[dict[str, Tensor]], generator: torch.Generator
                   ) -> dict[str, Tensor]:
@@ -145,7 +160,7 @@ class RegionDetector(nn.Module):
         proposals, _ = d.rpn(batch, features)
         detections, _ = d.roi_heads(features, proposals, batch.image_sizes)
         pooled = d.roi_heads.box_roi_pool(features, [det["boxes"] for det in detections], batch.image_sizes)
-        vectors = d.roi_heads.box_head(pooled)
+        vectors = (d.roi_heads.box_head if self.vector_head is None else self.vector_head)(pooled)
         if self.crop_classifier is not None:
             crops = self.detector.roi_heads.voted if self.config.box_voting == "crops" else None
             detections, vectors = self._renamed(batch.tensors, detections, vectors, crops)

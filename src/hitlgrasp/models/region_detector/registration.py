@@ -17,16 +17,17 @@ def build_model(config: RegionDetectorRunConfig) -> Any:
     return RegionDetector(config.model)
 
 
-def _crop_stage_config(config: RegionDetectorRunConfig) -> RegionDetectorRunConfig:
-    """For ``train.stage`` "crop_classifier": the detector settings of ``train.detector_from`` with this
-    config's crop classifier, so that the frozen detector is built exactly as it was trained."""
+def _stage_config(config: RegionDetectorRunConfig) -> RegionDetectorRunConfig:
+    """For a ``train.stage`` on a trained detector: the detector settings of ``train.detector_from``, so that
+    the frozen detector is built exactly as it was trained, with this config's crop classifier
+    ("crop_classifier") or with a vector head ("box_head"; its crop classifier kept)."""
     from hitlgrasp.engine.checkpoint_info import CheckpointError
     from hitlgrasp.registry import checkpoint_config
 
     t = config.train
     if not t.detector_from:
-        raise ConfigError("train.stage \"crop_classifier\" needs train.detector_from (a detector checkpoint)")
-    if config.model.crop_classifier is None:
+        raise ConfigError(f"train.stage \"{t.stage}\" needs train.detector_from (a detector checkpoint)")
+    if t.stage == "crop_classifier" and config.model.crop_classifier is None:
         raise ConfigError("train.stage \"crop_classifier\" needs model.crop_classifier")
     try:
         spec, start, _ = checkpoint_config(Path(t.detector_from))
@@ -34,8 +35,9 @@ def _crop_stage_config(config: RegionDetectorRunConfig) -> RegionDetectorRunConf
         raise ConfigError(f"train.detector_from: {err}") from None
     if spec.name != "detector":
         raise ConfigError(f"train.detector_from: {t.detector_from} is a {spec.name} checkpoint, not a detector")
-    model = start.model.model_copy(update={"crop_classifier": config.model.crop_classifier})
-    return config.model_copy(update={"model": model})
+    change = ({"crop_classifier": config.model.crop_classifier} if t.stage == "crop_classifier"
+              else {"vector_head": True})
+    return config.model_copy(update={"model": start.model.model_copy(update=change)})
 
 
 def _extra_images(config: RegionDetectorRunConfig, data: Path, class_maps: bool) -> list[Any]:
@@ -65,8 +67,8 @@ def training(config: RegionDetectorRunConfig, data: Path) -> tuple[Any, Any]:
     from hitlgrasp.data.records import checked_train_and_val
     from hitlgrasp.models.region_detector.training import RegionDetectorTask
 
-    if config.train.stage == "crop_classifier":
-        config = _crop_stage_config(config)
+    if config.train.stage != "detector":
+        config = _stage_config(config)
     m = config.model
     if config.train.class_map_weight and not m.dense_class_head and config.train.stage == "detector":
         raise ConfigError("train.class_map_weight needs model.dense_class_head true")

@@ -35,6 +35,22 @@ def load_detector_weights(model: RegionDetector, checkpoint: Path) -> None:
     load_weights_but(model, checkpoint_stem(checkpoint), "crop_classifier", "train.detector_from")
 
 
+def load_box_head_start(model: RegionDetector, checkpoint: Path) -> None:
+    """A trained detector's weights into ``model`` (with ``model.vector_head``), whose vector head is then the
+    checkpoint's own, or, from a detector without one, a copy of its box head as the detector trained it."""
+    from safetensors.torch import load_file
+
+    from hitlgrasp.engine.checkpoint import paths
+    from hitlgrasp.registry import checkpoint_stem
+
+    stem = checkpoint_stem(checkpoint)
+    load_weights_but(model, stem, "vector_head", "train.detector_from")
+    prefix = "model.vector_head."
+    own = {k[len(prefix):]: v for k, v in load_file(str(paths(stem)[0])).items() if k.startswith(prefix)}
+    heads = model.detector.roi_heads.box_head
+    model.vector_head.load_state_dict({k: v.float() for k, v in own.items()} if own else heads.state_dict())
+
+
 class RegionDetectorTask(TrainingTask):
     """Every object of every training image (and its mirror image); keeps the best val mAP@0.5."""
 
@@ -50,23 +66,33 @@ class RegionDetectorTask(TrainingTask):
         return self.config.train.stage == "crop_classifier"
 
     def build_model(self) -> nn.Module:
-        """The detector; in the crop classifier's stage, with the frozen weights of ``train.detector_from``."""
+        """The detector; in the crop classifier's or box head's stage, with the weights of
+        ``train.detector_from``, all frozen but what the stage trains."""
         model = RegionDetector(self.config.model)
+        stage = self.config.train.stage
+        if stage == "detector":
+            return model
         if self.crop_stage:
             load_detector_weights(model, Path(self.config.train.detector_from))
-            for parameter in model.detector_parameters():
-                parameter.requires_grad_(False)
+            trained = set(map(id, model.crop_classifier.parameters()))
+        else:
+            load_box_head_start(model, Path(self.config.train.detector_from))
+            trained = set(map(id, model.box_head_parameters()))
+        for parameter in model.parameters():
+            parameter.requires_grad_(id(parameter) in trained)
         return model
 
     def batch_loss(self, model: nn.Module, batch: list[DetectionSample],
                    generator: torch.Generator) -> dict[str, Tensor]:
+        images, targets = torch.stack([s.image for s in batch]), [s.targets for s in batch]
+        inner = getattr(model, "module", model)  # under DistributedDataParallel
         if self.crop_stage:
-            inner = getattr(model, "module", model)  # under DistributedDataParallel
-            return inner.crop_loss(torch.stack([s.image for s in batch]), [s.targets for s in batch], generator)
+            return inner.crop_loss(images, targets, generator)
+        if self.config.train.stage == "box_head":
+            return inner.box_head_loss(images, targets)
         maps = [s.class_map for s in batch]
         class_maps = torch.stack(maps) if maps and all(m is not None for m in maps) else None
-        return model(torch.stack([s.image for s in batch]), [s.targets for s in batch], class_maps,
-                     self.config.train.class_map_weight)
+        return model(images, targets, class_maps, self.config.train.class_map_weight)
 
     def validate(self, model: nn.Module) -> dict[str, float]:
         if self.val_set is None or len(self.val_set) == 0:
