@@ -72,7 +72,7 @@ class RegionDetectorTask(TrainingTask):
         stage = self.config.train.stage
         if stage == "detector":
             return model
-        if self.crop_stage:
+        if stage == "crop_classifier":
             load_detector_weights(model, Path(self.config.train.detector_from))
             trained = set(map(id, model.crop_classifier.parameters()))
         else:
