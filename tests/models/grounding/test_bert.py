@@ -83,3 +83,20 @@ def test_a_full_sentence_cache_never_drops_a_sentence_of_the_batch(frozen, monke
     vectors = frozen.sentence_vectors(["a cup", "a mug", "a knife", "a cup"])  # old hits, then new ones
     assert vectors.shape[0] == 4 and len(frozen._text_cache) == 3
     assert "a cup" in frozen._text_cache and "a box" not in frozen._text_cache
+
+
+def test_name_neighbours_read_a_new_name_with_the_models_own_frozen_minilm(monkeypatch):
+    import hitlgrasp.models.grounding.model as grounding_model
+
+    model = GroundingModel(tiny_grounding("bert", model={"name_neighbours": {}}).model).eval()
+    monkeypatch.setattr(grounding_model, "BertSentenceEncoder", None)  # no second MiniLM may be loaded
+    assert model.sentences_as_read(["pick up the shipping box", "the gizmo on the box"]) == [
+        "pick up the box", "the gizmo on the box"]
+
+
+def test_name_neighbours_bring_their_own_minilm_to_a_transformer_outside_its_state_dict():
+    config = tiny_grounding(model={"vocabulary": ("<pad>", "<unk>", "box", "on"), "name_neighbours": {}})
+    model = GroundingModel(config.model).eval()
+    keys = set(model.state_dict())
+    assert model.sentences_as_read(["the shipping box on the box"]) == ["the box on the box"]
+    assert set(model.state_dict()) == keys

@@ -50,6 +50,14 @@ class RegionChoiceConfig(Section):
     own_box_iou: Annotated[float, Field(ge=0, le=1)] = 0.3
 
 
+class NameNeighboursConfig(Section):
+    """Names training never said read as the nearest training name (language/name_neighbours.py), by
+    MiniLM's cosine; both numbers chosen on val's development phrasing (docs/grounding.md)."""
+
+    threshold: Annotated[float, Field(ge=-1, le=1)] = 0.30  # the least cosine to the nearest training name
+    margin: Annotated[float, Field(ge=0, le=2)] = 0.02  # by which it must beat the nearest of another class
+
+
 class GroundingConfig(Section):
     """Visual encoder, text encoder, fusion with the 8-channel coordinate map, YOLOv3-style head."""
 
@@ -99,6 +107,9 @@ class GroundingConfig(Section):
     wordnet_names: bool = False
     # inference: words training never said, right before a class's name, dropped ("combination pliers")
     name_heads: bool = False
+    # inference: a new name after a determiner read as its nearest training name's class, after the rest
+    # (None: off)
+    name_neighbours: NameNeighboursConfig | None = None
 
 
 class GroundingTrainSettings(TrainSettings):

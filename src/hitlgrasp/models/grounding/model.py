@@ -17,6 +17,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
+from hitlgrasp.language.name_neighbours import NameNeighbours, unit_vectors
 from hitlgrasp.language.spelling import SpellingCorrector, training_words
 from hitlgrasp.language.text_encoders import BertSentenceEncoder, TransformerSentenceEncoder
 from hitlgrasp.language.wordnet_names import NameMapper
@@ -34,7 +35,7 @@ from hitlgrasp.models.grounding.region_choice import (
     region_scores,
     voted_with_own,
 )
-from hitlgrasp.models.grounding.word_reader import WordReader, name_prototypes
+from hitlgrasp.models.grounding.word_reader import WordReader, name_prototypes, training_names
 from hitlgrasp.structures.scene import CLASSES
 
 IMAGE_MEAN = (0.485, 0.456, 0.406)
@@ -141,6 +142,7 @@ class GroundingModel(nn.Module):
         self._grids: dict[tuple, Tensor] = {}
         self._speller: SpellingCorrector | None = None
         self._names: NameMapper | None = None
+        self._neighbours: NameNeighbours | None = None
         if self.reads_words and self.sentence_parts.uses_prototypes:
             self.sentence_parts.set_prototypes(name_prototypes(self.text_encoder))
 
@@ -438,7 +440,23 @@ class GroundingModel(nn.Module):
                 self._names = NameMapper(training_words(), None if self.config.wordnet_names else {},
                                          heads=self.config.name_heads)
             texts = [self._names(text) for text in texts]
+        if self.config.name_neighbours is not None:
+            if self._neighbours is None:
+                self._neighbours = self._name_neighbours()
+            texts = [self._neighbours(text) for text in texts]
         return texts
+
+    def _name_neighbours(self) -> NameNeighbours:
+        """MiniLM's sentence vectors (mean-pooled, as it was trained for likeness) for the nearest names: this
+        model's own frozen encoder where it is that, otherwise a copy of its own, outside the state dict."""
+        config = self.config
+        own = (config.encoder == "bert" and config.bert_path is None and config.bert_pooling == "mean"
+               and self.text_frozen)
+        encoder = self.text_encoder if own else BertSentenceEncoder(None, "mean", max_tokens=config.max_tokens).eval()
+        names = {name: cls for cls, per_class in zip(CLASSES, training_names()) for name in per_class}
+        settings = config.name_neighbours
+        return NameNeighbours(unit_vectors(lambda texts: encoder.encode(texts)[0]), training_words(), names,
+                              settings.threshold, settings.margin)
 
     @torch.no_grad()
     def ground_features(self, features: dict[int, Tensor], image_index: Tensor, texts: list[str],

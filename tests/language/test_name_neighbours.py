@@ -1,0 +1,56 @@
+"""A new name after a determiner is read as its nearest training name's class; everything else stays as typed."""
+
+import torch
+
+from hitlgrasp.language.name_neighbours import NameNeighbours, edit_distance
+
+AXES = {"box": 0, "pen": 1, "purse": 2}  # the training names
+# phrase -> its vector before normalising: near one class, between two, or near none
+VECTORS = {"parcel": (0.9, 0.2, 0, 0), "thing": (0.5, 0.5, 0, 0), "gizmo": (0, 0, 0, 1), "leather purse": (0, 0, 1, 0),
+           "parcel down": (0, 0, 0, 1)}
+
+
+def fake_embed(texts: list[str]) -> torch.Tensor:
+    rows = []
+    for text in texts:
+        row = torch.zeros(4)
+        if text in AXES:
+            row[AXES[text]] = 1.0
+        else:
+            row = torch.tensor(VECTORS.get(text, (0, 0, 0, 1)), dtype=torch.float32)
+        rows.append(torch.nn.functional.normalize(row, dim=0))
+    return torch.stack(rows)
+
+
+KNOWN = {"the", "a", "on", "of", "left", "pick", "up", "box", "pen", "purse", "wallet", "beneath"}
+
+
+def reader() -> NameNeighbours:
+    return NameNeighbours(fake_embed, KNOWN, {"box": "box", "pen": "pen", "purse": "wallet"}, threshold=0.5,
+                          margin=0.1)
+
+
+def test_a_new_name_after_a_determiner_becomes_its_nearest_class():
+    read = reader()
+    assert read("pick up the Parcel on the pen") == "pick up the box on the pen"
+    assert read("the pen left of the parcel's") == "the pen left of the box's"  # the possessive stays
+    assert read("the leather purse on a box") == "the wallet on a box"  # with the training name word after it
+
+
+def test_a_shorter_run_is_tried_when_the_whole_run_is_near_nothing():
+    assert reader()("the parcel down beneath the pen") == "the box down beneath the pen"
+
+
+def test_far_names_close_calls_words_after_no_determiner_and_typos_stay_as_typed():
+    read = reader()
+    assert read("the gizmo on the box") == "the gizmo on the box"  # near no training name
+    assert read("the thing on the box") == "the thing on the box"  # as near a box as a pen
+    assert read("parcel on the box") == "parcel on the box"  # no determiner before it
+    assert read("the boxe on the pen") == "the boxe on the pen"  # one edit from "box": a typo
+    assert read("the box on the pen") == "the box on the pen" and read("") == ""
+    assert read("the purse on a box") == "the purse on a box"  # a training name is never read again
+
+
+def test_edit_distance_counts_a_swap_of_neighbours_as_one_edit():
+    assert edit_distance("tape", "tpae") == 1 and edit_distance("tape", "tap") == 1
+    assert edit_distance("box", "boxxe") == 2 and edit_distance("", "pen") == 3
