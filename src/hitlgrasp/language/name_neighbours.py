@@ -69,19 +69,25 @@ class NameNeighbours:
                                          for k in self.known)
         return self._near_known[word]
 
-    def nearest_class(self, phrase: str) -> str | None:
-        """The class of the training name nearest to ``phrase``, or None where none is near enough or two
-        classes are about as near."""
-        if phrase not in self._nearest:
-            if self._anchors is None:
-                self._anchors = self.embed(self.names)
-            cosines = (self.embed([phrase]) @ self._anchors.T)[0]
+    def look_up(self, phrases: list[str]) -> None:
+        """Encode the phrases not looked up before, in one batch, and keep each one's nearest class."""
+        new = [p for p in dict.fromkeys(phrases) if p not in self._nearest]
+        if not new:
+            return
+        if self._anchors is None:
+            self._anchors = self.embed(self.names)
+        for phrase, cosines in zip(new, (self.embed(new) @ self._anchors.T).tolist()):
             best: dict[str, float] = {}
-            for cls, cosine in zip(self.classes, cosines.tolist()):
+            for cls, cosine in zip(self.classes, cosines):
                 best[cls] = max(best.get(cls, -1.0), cosine)
             (first, top), (_, second) = sorted(best.items(), key=lambda kv: -kv[1])[:2]
             near = top >= self.threshold and top - second >= self.margin
             self._nearest[phrase] = first if near else None
+
+    def nearest_class(self, phrase: str) -> str | None:
+        """The class of the training name nearest to ``phrase``, or None where none is near enough or two
+        classes are about as near."""
+        self.look_up([phrase])
         return self._nearest[phrase]
 
     def _unknown_run(self, words: list[str], start: int) -> int:
@@ -109,12 +115,13 @@ class NameNeighbours:
         class (a possessive kept)."""
         matches = list(WORD.finditer(text))
         words = [m.group(0).lower() for m in matches]
+        candidates = {k: self._candidates(words, k + 1, self._unknown_run(words, k + 1))
+                      for k, word in enumerate(words) if word in DETERMINERS}
+        self.look_up([" ".join(phrase) for found in candidates.values() for phrase, _ in found])  # one batch
         pieces, done, k = [], 0, 0
         while k < len(words):
-            if words[k] in DETERMINERS:
-                end = self._unknown_run(words, k + 1)
-                found = [(stop, self.nearest_class(" ".join(phrase)))
-                         for phrase, stop in self._candidates(words, k + 1, end)]
+            if k in candidates:
+                found = [(stop, self.nearest_class(" ".join(phrase))) for phrase, stop in candidates[k]]
                 found = [(stop, cls) for stop, cls in found if cls is not None]
                 if found:  # the longest phrase near a name (on val's development phrasing, better than the nearest)
                     stop, cls = max(found)
