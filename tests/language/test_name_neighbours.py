@@ -6,8 +6,8 @@ from hitlgrasp.language.name_neighbours import NameNeighbours, edit_distance
 
 AXES = {"box": 0, "pen": 1, "purse": 2}  # the training names
 # phrase -> its vector before normalising: near one class, between two, or near none
-VECTORS = {"parcel": (0.9, 0.2, 0, 0), "thing": (0.5, 0.5, 0, 0), "gizmo": (0, 0, 0, 1), "leather purse": (0, 0, 1, 0),
-           "parcel down": (0, 0, 0, 1)}
+VECTORS = {"parcel": (0.9, 0.2, 0, 0), "box lid": (0.9, 0, 0, 0.1), "a4": (0, 1, 0, 0), "thing": (0.5, 0.5, 0, 0),
+           "gizmo": (0, 0, 0, 1), "leather purse": (0, 0, 1, 0), "parcel down": (0, 0, 0, 1)}
 
 
 def fake_embed(texts: list[str]) -> torch.Tensor:
@@ -39,6 +39,14 @@ def test_a_new_name_after_a_determiner_becomes_its_nearest_class():
 
 def test_a_shorter_run_is_tried_when_the_whole_run_is_near_nothing():
     assert reader()("the parcel down beneath the pen") == "the box down beneath the pen"
+
+
+def test_a_new_word_after_a_word_of_a_training_name_is_read_with_it():
+    assert reader()("the box lid on the pen") == "the box on the pen"  # "box" is known, "lid" is not
+
+
+def test_words_under_three_letters_are_never_taken_for_typos():
+    assert reader()("the a4 on the box") == "the pen on the box"  # "a4" is one edit from "a"
 
 
 def test_far_names_close_calls_words_after_no_determiner_and_typos_stay_as_typed():
