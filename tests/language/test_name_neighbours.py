@@ -2,7 +2,7 @@
 
 import torch
 
-from hitlgrasp.language.name_neighbours import NameNeighbours, edit_distance
+from hitlgrasp.language.name_neighbours import NameNeighbours
 
 AXES = {"box": 0, "pen": 1, "purse": 2}  # the training names
 # phrase -> its vector before normalising: near one class, between two, or near none
@@ -57,8 +57,3 @@ def test_far_names_close_calls_words_after_no_determiner_and_typos_stay_as_typed
     assert read("the boxe on the pen") == "the boxe on the pen"  # one edit from "box": a typo
     assert read("the box on the pen") == "the box on the pen" and read("") == ""
     assert read("the purse on a box") == "the purse on a box"  # a training name is never read again
-
-
-def test_edit_distance_counts_a_swap_of_neighbours_as_one_edit():
-    assert edit_distance("tape", "tpae") == 1 and edit_distance("tape", "tap") == 1
-    assert edit_distance("box", "boxxe") == 2 and edit_distance("", "pen") == 3

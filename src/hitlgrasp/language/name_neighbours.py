@@ -24,24 +24,11 @@ from collections.abc import Callable, Iterable
 import torch
 from torch import Tensor
 
+from hitlgrasp.language.spelling import one_edit
 from hitlgrasp.language.wordnet_names import WORD
 
 DETERMINERS = frozenset({"the", "a", "an", "this", "my", "your", "which", "these", "those"})
 POSSESSIVE = re.compile(r"'s$")
-
-
-def edit_distance(a: str, b: str) -> int:
-    """Optimal string alignment distance: deletions, insertions, substitutions and swaps of neighbours."""
-    previous2: list[int] = []
-    previous = list(range(len(b) + 1))
-    for i in range(1, len(a) + 1):
-        row = [i] + [0] * len(b)
-        for j in range(1, len(b) + 1):
-            row[j] = min(previous[j] + 1, row[j - 1] + 1, previous[j - 1] + (a[i - 1] != b[j - 1]))
-            if i > 1 and j > 1 and a[i - 1] == b[j - 2] and a[i - 2] == b[j - 1]:
-                row[j] = min(row[j], previous2[j - 2] + 1)
-        previous2, previous = previous, row
-    return previous[-1]
 
 
 class NameNeighbours:
@@ -68,8 +55,7 @@ class NameNeighbours:
         if self._is_known(word) or len(word) < 3:
             return False
         if word not in self._near_known:
-            self._near_known[word] = any(abs(len(word) - len(k)) <= 1 and edit_distance(word, k) <= 1
-                                         for k in self.known)
+            self._near_known[word] = bool(one_edit(word) & self.known)
         return self._near_known[word]
 
     def look_up(self, phrases: list[str]) -> None:

@@ -447,8 +447,9 @@ class GroundingModel(nn.Module):
         return texts
 
     def _name_neighbours(self) -> NameNeighbours:
-        """MiniLM's sentence vectors (mean-pooled, as it was trained for likeness) for the nearest names: this
-        model's own frozen encoder where it is that, otherwise a copy of its own, outside the state dict."""
+        """MiniLM's sentence vectors (mean-pooled, as it was trained for likeness) for the nearest names: from
+        this model's own text encoder where that is the packaged MiniLM, frozen and mean-pooled; otherwise from
+        the packaged MiniLM loaded beside it, outside the state dict."""
         config = self.config
         own = (config.encoder == "bert" and config.bert_path is None and config.bert_pooling == "mean"
                and self.text_frozen)
