@@ -7,7 +7,8 @@ from hitlgrasp.language.name_neighbours import NameNeighbours
 AXES = {"box": 0, "pen": 1, "purse": 2}  # the training names
 # phrase -> its vector before normalising: near one class, between two, or near none
 VECTORS = {"parcel": (0.9, 0.2, 0, 0), "box lid": (0.9, 0, 0, 0.1), "a4": (0, 1, 0, 0), "thing": (0.5, 0.5, 0, 0),
-           "gizmo": (0, 0, 0, 1), "leather purse": (0, 0, 1, 0), "parcel down": (0, 0, 0, 1)}
+           "gizmo": (0, 0, 0, 1), "leather purse": (0, 0, 1, 0), "parcel down": (0, 0, 0, 1),
+           "parcel holding": (0, 0, 1, 0)}
 
 
 def fake_embed(texts: list[str]) -> torch.Tensor:
@@ -22,12 +23,13 @@ def fake_embed(texts: list[str]) -> torch.Tensor:
     return torch.stack(rows)
 
 
-KNOWN = {"the", "a", "on", "of", "left", "pick", "up", "box", "pen", "purse", "wallet", "beneath"}
+KNOWN = {"the", "a", "on", "of", "left", "pick", "up", "box", "pen", "purse", "wallet", "beneath", "which", "is",
+         "you"}
 
 
-def reader() -> NameNeighbours:
+def reader(bare_names: bool = False) -> NameNeighbours:
     return NameNeighbours(fake_embed, KNOWN, {"box": "box", "pen": "pen", "purse": "wallet"}, threshold=0.5,
-                          margin=0.1)
+                          margin=0.1, bare_names=bare_names)
 
 
 def test_a_new_name_after_a_determiner_becomes_its_nearest_class():
@@ -43,6 +45,20 @@ def test_a_shorter_run_is_tried_when_the_whole_run_is_near_nothing():
 
 def test_a_new_word_after_a_word_of_a_training_name_is_read_with_it():
     assert reader()("the box lid on the pen") == "the box on the pen"  # "box" is known, "lid" is not
+
+
+def test_a_word_right_before_an_article_is_no_part_of_the_name_before_it():
+    read = reader()
+    assert read("the parcel holding the pen") == "the box holding the pen"  # not "parcel holding": a wallet
+    assert read("the leather purse, which is on a box") == "the wallet, which is on a box"  # "which": a clause
+
+
+def test_with_bare_names_a_name_after_a_relation_word_or_before_one_at_the_start_is_read_too():
+    read = reader(bare_names=True)
+    assert read("parcel on pen") == "box on pen" and read("pen left of parcel") == "pen left of box"
+    assert read("the pen on parcel's") == "the pen on box's"
+    assert read("could you pick up the parcel") == "could you pick up the box"  # "could" ends before no relation
+    assert reader()("pen left of parcel") == "pen left of parcel"  # off by default
 
 
 def test_words_under_three_letters_are_never_taken_for_typos():

@@ -32,6 +32,14 @@ def test_words_training_said_and_words_the_table_lacks_are_left_alone():
     assert read("") == ""
 
 
+def test_a_possessive_name_keeps_its_possessive_and_known_words_before_it_stay():
+    read = mapper()
+    assert read("left of the stapling machine's box") == "left of the stapler's box"
+    assert read("the pen to the brolly's right") == "the pen to the umbrella's right"
+    assert {"shaving", "razor"} <= training_words()
+    assert read("to the shaving razor's left") == "to the shaving razor's left"  # training's own words
+
+
 def test_a_mapper_reads_any_table_it_is_given():
     read = NameMapper({"the", "on"}, {"thingamajig": "cup", "big red thing": "box"})
     assert read("the thingamajigs on the big red thing") == "the cup on the box"
@@ -47,6 +55,7 @@ def test_with_heads_unknown_words_right_before_a_class_name_are_dropped():
     assert read("lift the combination pliers, please") == "lift the pliers, please"
     assert read("the needle nose pliers on the Box") == "the pliers on the Box"
     assert read("the biro under the open-end wrench") == "the pen under the wrench"  # after the table's names
+    assert read("to the combination pliers's left") == "to the pliers's left"
     assert "red" in training_words() and read("the red apple") == "the red apple"  # words training said stay
     assert read("the gizmo on the box") == "the gizmo on the box"  # not before a class's name
     assert mapper()("lift the combination pliers") == "lift the combination pliers"  # off by default

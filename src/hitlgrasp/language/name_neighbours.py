@@ -8,7 +8,11 @@ it never said and words of its names: "the marker", "the rain shade", "a coin pu
 the longest such phrase whose nearest training name has a cosine of at least ``threshold``, beating the nearest
 name of any other class by ``margin``, is put back as that name's class.
 
-What it leaves alone: every sentence whose words training said; words next to no determiner, which are more
+With ``bare_names`` a name is also looked up after a relation word with no determiner ("mug on zapper") and at the
+start before one ("zapper on mug"). A word right before an article ends the name before it ("the zapper carrying
+the pen": a verb with its own object).
+
+What it leaves alone: every sentence whose words training said; other words next to no determiner, which are more
 often a verb or a request ("could you lift", "carrying") than a name; and a word of three letters or more one
 edit from a training word, more often a typo of a name the model reads already (the grammar's typos and the
 speller's doubtful cases are all one edit) than a new name. The anchors are training's names alone: WordNet's
@@ -24,11 +28,14 @@ from collections.abc import Callable, Iterable
 import torch
 from torch import Tensor
 
+from hitlgrasp.language.grammar import RELATION_WORDS
 from hitlgrasp.language.spelling import one_edit
-from hitlgrasp.language.wordnet_names import WORD
+from hitlgrasp.language.wordnet_names import POSSESSIVE, WORD
 
 DETERMINERS = frozenset({"the", "a", "an", "this", "my", "your", "which", "these", "those"})
-POSSESSIVE = re.compile(r"'s$")
+ARTICLES = DETERMINERS - {"which"}  # "which" also starts a clause after a name ("the mug, which is on ...")
+# the grammar's relation words and "of" ("left of"): a name may follow them with no determiner ("mug on box")
+PREPOSITIONS = frozenset({w for words in RELATION_WORDS.values() for w in words} | {"of"})
 
 
 class NameNeighbours:
@@ -36,9 +43,9 @@ class NameNeighbours:
     names, each mapped to its class."""
 
     def __init__(self, embed: Callable[[list[str]], Tensor], known: Iterable[str], names: dict[str, str],
-                 threshold: float, margin: float):
+                 threshold: float, margin: float, bare_names: bool = False):
         self.embed, self.known = embed, frozenset(known)
-        self.threshold, self.margin = threshold, margin
+        self.threshold, self.margin, self.bare_names = threshold, margin, bare_names
         self.names = list(names)
         self.classes = [names[n] for n in self.names]
         self.name_words = frozenset(w for n in self.names for w in n.split())
@@ -81,11 +88,15 @@ class NameNeighbours:
 
     def _span(self, words: list[str], start: int) -> int:
         """The end of the noun phrase from ``start``: words training never said and words of its names, up to
-        a possessive ("the rain shade's"), in any order, since a new name may have a known word before it."""
+        a possessive ("the rain shade's"), in any order, since a new name may have a known word before it. A
+        word right before a determiner starts what comes next ("the zapper carrying the pen", "a mug atop a
+        box"): a verb or a preposition with its own object, not the end of a name."""
         end = start
         while end < len(words):
             word = POSSESSIVE.sub("", words[end])
             if self._is_known(word) and word not in self.name_words:
+                break
+            if end > start and end + 1 < len(words) and words[end + 1] in ARTICLES:
                 break
             end += 1
             if words[end - 1].endswith("'s"):
@@ -100,25 +111,38 @@ class NameNeighbours:
         return [(phrase, stop) for phrase, stop in found
                 if not all(map(self._is_known, phrase)) and not any(map(self._looks_like_typo, phrase))]
 
+    def _phrase_starts(self, words: list[str]) -> list[int]:
+        """Where a name may start: after a determiner; with ``bare_names`` also after a relation word with no
+        determiner ("mug on zapper please") and at the sentence's start where a relation word ends the phrase
+        ("zapper on mug"), not before a request ("could you ...": "could" is MiniLM's neighbour of "can")."""
+        starts = [k + 1 for k, word in enumerate(words[:-1]) if word in DETERMINERS]
+        if self.bare_names:
+            starts += [k + 1 for k, word in enumerate(words[:-1])
+                       if word in PREPOSITIONS and words[k + 1] not in DETERMINERS]
+            end = self._span(words, 0)
+            if words and words[0] not in DETERMINERS and 0 < end < len(words) and words[end] in PREPOSITIONS:
+                starts.append(0)
+        return sorted({k for k in starts if words[k] not in PREPOSITIONS | DETERMINERS})  # "left of the"
+
     def __call__(self, text: str) -> str:
         """The sentence with each new name that follows a determiner replaced by its nearest training name's
         class (a possessive kept)."""
         matches = list(WORD.finditer(text))
         words = [m.group(0).lower() for m in matches]
-        candidates = {k: self._candidates(words, k + 1, self._span(words, k + 1))
-                      for k, word in enumerate(words) if word in DETERMINERS}
+        candidates = {start: self._candidates(words, start, self._span(words, start))
+                      for start in self._phrase_starts(words)}
         self.look_up([" ".join(phrase) for found in candidates.values() for phrase, _ in found])  # one batch
         pieces, done, k = [], 0, 0
         while k < len(words):
-            if k in candidates:
-                found = [(stop, self.nearest_class(" ".join(phrase))) for phrase, stop in candidates[k]]
-                found = [(stop, cls) for stop, cls in found if cls is not None]
-                if found:  # the longest phrase near a name (on val's development phrasing, better than the nearest)
-                    stop, cls = max(found)
-                    possessive = "'s" if words[stop - 1].endswith("'s") else ""
-                    pieces += [text[done:matches[k + 1].start()], cls + possessive]
-                    done, k = matches[stop - 1].end(), stop - 1
-            k += 1
+            found = [(stop, self.nearest_class(" ".join(phrase))) for phrase, stop in candidates.get(k, [])]
+            found = [(stop, cls) for stop, cls in found if cls is not None]
+            if found:  # the longest phrase near a name (on val's development phrasing, better than the nearest)
+                stop, cls = max(found)
+                possessive = "'s" if words[stop - 1].endswith("'s") else ""
+                pieces += [text[done:matches[k].start()], cls + possessive]
+                done, k = matches[stop - 1].end(), stop
+            else:
+                k += 1
         return "".join(pieces) + text[done:]
 
 

@@ -21,6 +21,7 @@ from hitlgrasp.language.grammar import lexicon
 TABLE = "wordnet_names.tsv"
 MAX_WORDS = 4  # the longest name of the table has four words
 WORD = re.compile(r"[a-z0-9]+(?:[-'][a-z0-9]+)*", re.IGNORECASE)
+POSSESSIVE = re.compile(r"'s$")
 
 
 @lru_cache(maxsize=1)
@@ -63,16 +64,20 @@ class NameMapper:
         return matches, [m.group(0).lower() for m in matches]
 
     def _is_known(self, word: str) -> bool:
-        return all(part in self.known for part in re.split(r"[-']", word))
+        return all(part in self.known for part in re.split(r"[-']", POSSESSIVE.sub("", word)))
 
     def _lookup(self, words: list[str]) -> str | None:
+        """The class a name stands for, its possessive kept ("the stapling machine's left")."""
         if all(self._is_known(w) for w in words):
             return None  # the model read these words in training; leave their meaning to it
-        head = " ".join(words[:-1])
-        for last in singular(words[-1]):
+        if any(w.endswith("'s") for w in words[:-1]):
+            return None  # a possessive ends a name
+        head, bare = " ".join(words[:-1]), POSSESSIVE.sub("", words[-1])
+        possessive = words[-1][len(bare):]
+        for last in singular(bare):
             name = self.table.get(f"{head} {last}".strip())
             if name is not None:
-                return name
+                return name + possessive
         return None
 
     def _renamed(self, text: str) -> str:
@@ -90,7 +95,7 @@ class NameMapper:
         return "".join(pieces) + text[start:]
 
     def _starts_name(self, words: list[str], k: int) -> bool:
-        return any(" ".join(words[k:k + n]) in self.class_names for n in range(1, MAX_WORDS + 1))
+        return any(POSSESSIVE.sub("", " ".join(words[k:k + n])) in self.class_names for n in range(1, MAX_WORDS + 1))
 
     def _without_modifiers(self, text: str) -> str:
         matches, words = self._words(text)

@@ -56,6 +56,8 @@ class NameNeighboursConfig(Section):
 
     threshold: Annotated[float, Field(ge=-1, le=1)] = 0.30  # the least cosine to the nearest training name
     margin: Annotated[float, Field(ge=0, le=2)] = 0.02  # by which it must beat the nearest of another class
+    # also names after a relation word with no determiner and at the start before one ("zapper on mug please")
+    bare_names: bool = False
 
 
 class GroundingConfig(Section):

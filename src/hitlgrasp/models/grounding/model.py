@@ -457,7 +457,7 @@ class GroundingModel(nn.Module):
         names = {name: cls for cls, per_class in zip(CLASSES, training_names()) for name in per_class}
         settings = config.name_neighbours
         return NameNeighbours(unit_vectors(lambda texts: encoder.encode(texts)[0]), training_words(), names,
-                              settings.threshold, settings.margin)
+                              settings.threshold, settings.margin, settings.bare_names)
 
     @torch.no_grad()
     def ground_features(self, features: dict[int, Tensor], image_index: Tensor, texts: list[str],
