@@ -89,7 +89,7 @@ class NameNeighbours:
     def _span(self, words: list[str], start: int) -> int:
         """The end of the noun phrase from ``start``: words training never said and words of its names, up to
         a possessive ("the rain shade's"), in any order, since a new name may have a known word before it. A
-        word right before a determiner starts what comes next ("the zapper carrying the pen", "a mug atop a
+        word right before an article starts what comes next ("the zapper carrying the pen", "a mug atop a
         box"): a verb or a preposition with its own object, not the end of a name."""
         end = start
         while end < len(words):
@@ -122,11 +122,12 @@ class NameNeighbours:
             end = self._span(words, 0)
             if words and words[0] not in DETERMINERS and 0 < end < len(words) and words[end] in PREPOSITIONS:
                 starts.append(0)
-        return sorted({k for k in starts if words[k] not in PREPOSITIONS | DETERMINERS})  # "left of the"
+        # a name never starts with a relation word or a determiner ("left of the ...", "on the ...")
+        return sorted({k for k in starts if words[k] not in PREPOSITIONS | DETERMINERS})
 
     def __call__(self, text: str) -> str:
-        """The sentence with each new name that follows a determiner replaced by its nearest training name's
-        class (a possessive kept)."""
+        """The sentence with each new name where one may start (:meth:`_phrase_starts`) replaced by its nearest
+        training name's class (a possessive kept)."""
         matches = list(WORD.finditer(text))
         words = [m.group(0).lower() for m in matches]
         candidates = {start: self._candidates(words, start, self._span(words, start))
