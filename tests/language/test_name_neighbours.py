@@ -2,7 +2,7 @@
 
 import torch
 
-from hitlgrasp.language.name_neighbours import NameNeighbours
+from hitlgrasp.language.name_neighbours import MAX_NAME_WORDS, NameNeighbours
 
 AXES = {"box": 0, "pen": 1, "purse": 2}  # the training names
 # phrase -> its vector before normalising: near one class, between two, or near none
@@ -73,3 +73,17 @@ def test_far_names_close_calls_words_after_no_determiner_and_typos_stay_as_typed
     assert read("the boxe on the pen") == "the boxe on the pen"  # one edit from "box": a typo
     assert read("the box on the pen") == "the box on the pen" and read("") == ""
     assert read("the purse on a box") == "the purse on a box"  # a training name is never read again
+
+
+def test_a_run_longer_than_a_name_is_looked_up_only_as_far_as_a_name_goes():
+    looked_up: list[str] = []
+
+    def embed(texts: list[str]) -> torch.Tensor:
+        looked_up.extend(texts)
+        return fake_embed(texts)
+
+    read = NameNeighbours(embed, KNOWN, {"box": "box", "pen": "pen", "purse": "wallet"}, threshold=0.5, margin=0.1)
+    read("the " + "gizmo " * 200 + "on the box")
+    phrases = [p for p in looked_up if "gizmo" in p]
+    assert phrases and max(len(p.split()) for p in phrases) <= MAX_NAME_WORDS
+

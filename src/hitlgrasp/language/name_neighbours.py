@@ -33,6 +33,7 @@ from hitlgrasp.language.spelling import one_edit
 from hitlgrasp.language.wordnet_names import POSSESSIVE, WORD
 
 DETERMINERS = frozenset({"the", "a", "an", "this", "my", "your", "which", "these", "those"})
+MAX_NAME_WORDS = 6  # a longer run is no name; the bound keeps a long sentence's lookups few and short
 ARTICLES = DETERMINERS - {"which"}  # "which" also starts a clause after a name ("the mug, which is on ...")
 # the grammar's relation words and "of" ("left of"): a name may follow them with no determiner ("mug on box")
 PREPOSITIONS = frozenset({w for words in RELATION_WORDS.values() for w in words} | {"of"})
@@ -92,7 +93,7 @@ class NameNeighbours:
         word right before an article starts what comes next ("the zapper carrying the pen", "a mug atop a
         box"): a verb or a preposition with its own object, not the end of a name."""
         end = start
-        while end < len(words):
+        while end < min(len(words), start + MAX_NAME_WORDS):
             word = POSSESSIVE.sub("", words[end])
             if self._is_known(word) and word not in self.name_words:
                 break
