@@ -6,7 +6,7 @@ from pathlib import Path
 from click.testing import CliRunner
 
 from hitlgrasp.cli import main
-from hitlgrasp.experiments.table1 import ROWS, SceneOutcome, ask_curve, operating_point
+from hitlgrasp.experiments.table1 import ROWS, SceneOutcome, ask_curve, curve_of, operating_point
 from hitlgrasp.models.grasp_detector.model import GraspPrediction
 from hitlgrasp.pipelines.ask import SIGNALS
 from hitlgrasp.pipelines.planner import Plan
@@ -66,3 +66,5 @@ def test_the_asking_robot_asks_the_least_confident_first_and_stops_when_close_en
     point = operating_point(curve, full=75.0)
     assert point["asked_percent"] == 25.0
     assert operating_point(curve, full=90.0)["asked_percent"] == 100.0
+    pooled = curve_of([0.1, 0.9, 0.2, 0.8], [False, True, False, True], [True, True, False, True], steps=4)
+    assert pooled == curve  # from each scene's numbers alone, as several runs' scenes are pooled

@@ -120,8 +120,13 @@ def ask_curve(outcomes_: list[SceneOutcome], signal: str = "product", steps: int
     """R@1 when the robot asks on the share q of scenes least confident by ``signal`` (q = 0, 1/steps, ...,
     1), with the threshold that asks exactly those scenes."""
     own, fixed = hits_at_1(outcomes_, "SceneText-BERT"), hits_at_1(outcomes_, "SceneText-Interv-BERT")
-    confidence = [o.plans["SceneText-BERT"].signal(signal) for o in outcomes_]
-    order = sorted(range(len(outcomes_)), key=lambda i: confidence[i])
+    return curve_of([o.plans["SceneText-BERT"].signal(signal) for o in outcomes_], own, fixed, steps)
+
+
+def curve_of(confidence: list[float], own: list[bool], fixed: list[bool], steps: int = 20) -> list[dict[str, float]]:
+    """:func:`ask_curve` from each scene's confidence and whether its plan succeeds without and with asking (the
+    scenes of several runs may be pooled)."""
+    order = sorted(range(len(confidence)), key=lambda i: confidence[i])
     curve = []
     for step in range(steps + 1):
         asked = set(order[: round(step * len(order) / steps)])

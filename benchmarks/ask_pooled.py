@@ -1,0 +1,55 @@
+"""The asking robot's operating point chosen on the scenes of several Table 1 runs pooled.
+
+    .venv/bin/python benchmarks/ask_pooled.py RUN/table1.json [RUN2/table1.json ...] [--write FILE]
+
+On val's 461 scenes the point "within 1 point of R@1 with full intervention, asking least" moves by several
+points of the share asked from one set of scenes to another (docs/table1.md, twenty-sixth session). Each run's
+``scenes_detail`` holds every scene's signals and whether SceneText-BERT succeeds without and with the person;
+this pools them (runs of one stack on different scenes: val and a fresh seed's root) and chooses as
+``hitlgrasp experiment table1 --split val`` does. ``--write`` writes the choice in ``configs/ask.json``'s form.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from hitlgrasp.experiments.table1 import best_policy, curve_of, operating_point
+from hitlgrasp.pipelines.ask import SIGNALS
+
+
+def signal_of(scene: dict, name: str) -> float:
+    """A scene's confidence by one signal, as ``Plan.signal`` computes it."""
+    caption, grounding = scene["caption_score"] or 0.0, scene["grounding_score"] or 0.0
+    grasp, graph = scene["grasp_score"] or 0.0, scene["graph_score"] or 0.0
+    return {"product": caption * grounding * grasp, "caption": caption, "grounding": grounding, "grasp": grasp,
+            "graph": graph, "grasp_graph": grasp * graph}[name]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("runs", type=Path, nargs="+", help="table1.json files")
+    parser.add_argument("--write", type=Path, help="write the chosen policy here (configs/ask.json's form)")
+    args = parser.parse_args()
+    scenes = [s for run in args.runs for s in json.loads(run.read_text())["scenes_detail"]]
+    own, fixed = [s["R@1_own"] for s in scenes], [s["R@1_corrected"] for s in scenes]
+    full = 100.0 * sum(fixed) / len(fixed)
+    points = {name: operating_point(curve_of([signal_of(s, name) for s in scenes], own, fixed), full)
+              for name in SIGNALS}
+    print(f"{len(scenes)} scenes; SceneText-BERT R@1 {100.0 * sum(own) / len(own):.2f}, with every wrong "
+          f"explanation corrected {full:.2f}")
+    for name, point in points.items():
+        print(f"  {name:12s} asks {point['asked_percent']:5.1f}% for R@1 {point['R@1']:.2f} "
+              f"(threshold {point['threshold']:.4f})")
+    policy = best_policy(points)
+    point = points[policy.signal]
+    print(f"chosen: {policy.signal} below {policy.threshold:.4f}, asking {point['asked_percent']:.1f}%")
+    if args.write:
+        args.write.write_text(json.dumps({
+            "signal": policy.signal, "threshold": policy.threshold, "chosen_on": [str(r) for r in args.runs],
+            "asked_percent": point["asked_percent"], "R@1": point["R@1"], "full_intervention_R@1": full}, indent=1))
+
+
+if __name__ == "__main__":
+    main()
