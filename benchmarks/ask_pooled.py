@@ -17,14 +17,13 @@ from pathlib import Path
 
 from hitlgrasp.experiments.table1 import best_policy, curve_of, operating_point
 from hitlgrasp.pipelines.ask import SIGNALS
+from hitlgrasp.pipelines.planner import signal_value
 
 
 def signal_of(scene: dict, name: str) -> float:
     """A scene's confidence by one signal, as ``Plan.signal`` computes it."""
-    caption, grounding = scene["caption_score"] or 0.0, scene["grounding_score"] or 0.0
-    grasp, graph = scene["grasp_score"] or 0.0, scene["graph_score"] or 0.0
-    return {"product": caption * grounding * grasp, "caption": caption, "grounding": grounding, "grasp": grasp,
-            "graph": graph, "grasp_graph": grasp * graph}[name]
+    return signal_value(name, scene["caption_score"], scene["grounding_score"], scene["grasp_score"],
+                        scene["graph_score"])
 
 
 def main() -> None:

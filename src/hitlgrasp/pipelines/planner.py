@@ -63,10 +63,8 @@ class Plan:
 
     def signal(self, name: str) -> float:
         """The plan's confidence as one of :data:`SIGNALS` says it."""
-        caption, grounding = self.explanation_score or 0.0, self.grounding_score or 0.0
-        return {"product": caption * grounding * self.top_grasp_score, "caption": caption, "grounding": grounding,
-                "grasp": self.top_grasp_score, "graph": self.graph_score or 0.0,
-                "grasp_graph": self.top_grasp_score * (self.graph_score or 0.0)}[name]
+        return signal_value(name, self.explanation_score, self.grounding_score, self.top_grasp_score,
+                            self.graph_score)
 
 
 class Planner:
@@ -180,6 +178,14 @@ class Planner:
             return replace(own, pipeline=name, confidence=confidence)
         plan = self.intervened(scene, encoder, person)
         return replace(plan, pipeline=name, asked=True, confidence=confidence)
+
+
+def signal_value(name: str, caption: float | None, grounding: float | None, grasp: float | None,
+                 graph: float | None) -> float:
+    """One of :data:`SIGNALS` from a plan's scores (a missing score counts as 0)."""
+    caption, grounding, grasp, graph = caption or 0.0, grounding or 0.0, grasp or 0.0, graph or 0.0
+    return {"product": caption * grounding * grasp, "caption": caption, "grounding": grounding, "grasp": grasp,
+            "graph": graph, "grasp_graph": grasp * graph}[name]
 
 
 def encoder_name(encoder: str) -> str:
