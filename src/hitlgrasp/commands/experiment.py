@@ -15,7 +15,7 @@ ASK_CONFIG = CONFIGS / "ask.json"
 
 
 def default_ask_policy() -> AskPolicy:
-    """The asking robot's operating point, chosen on val (``configs/ask.json``); never asking without it."""
+    """The asking robot's operating point (``configs/ask.json``, chosen on validation); never asking without it."""
     try:
         setting = json.loads(ASK_CONFIG.read_text())
         return AskPolicy(str(setting["signal"]), float(setting["threshold"]))
@@ -68,9 +68,9 @@ def experiment() -> None:
 @click.option("--intervention-rate", default=1.0, show_default=True, type=click.FloatRange(0, 1),
               help="Share of wrong explanations the simulated person corrects.")
 @click.option("--ask-signal", type=click.Choice(SIGNALS),
-              help="What SceneText-Ask-BERT reads as its confidence (default: configs/ask.json, chosen on val).")
+              help="What SceneText-Ask-BERT reads as its confidence (default: configs/ask.json, chosen on validation).")
 @click.option("--ask-threshold", type=click.FloatRange(0, 1),
-              help="SceneText-Ask-BERT asks below this confidence (default: configs/ask.json, chosen on val).")
+              help="SceneText-Ask-BERT asks below this confidence (default: configs/ask.json, chosen on validation).")
 def table1_command(data_root: Path, split: str, protocol: str, out: Path, seed: int, limit: int | None,
                    force: bool, quiet: bool, own_encoder: bool, own_box: bool, intervention_rate: float,
                    ask_signal: str | None, ask_threshold: float | None) -> None:
