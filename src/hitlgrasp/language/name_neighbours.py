@@ -22,7 +22,6 @@ them.
 
 from __future__ import annotations
 
-import re
 from collections.abc import Callable, Iterable
 
 import torch
@@ -30,7 +29,7 @@ from torch import Tensor
 
 from hitlgrasp.language.grammar import RELATION_WORDS
 from hitlgrasp.language.spelling import one_edit
-from hitlgrasp.language.wordnet_names import POSSESSIVE, WORD
+from hitlgrasp.language.wordnet_names import POSSESSIVE, WORD, is_known
 
 DETERMINERS = frozenset({"the", "a", "an", "this", "my", "your", "which", "these", "those"})
 MAX_NAME_WORDS = 6  # a longer run is no name; the bound keeps a long sentence's lookups few and short
@@ -55,7 +54,7 @@ class NameNeighbours:
         self._near_known: dict[str, bool] = {}
 
     def _is_known(self, word: str) -> bool:
-        return all(part in self.known for part in re.split(r"[-']", word))
+        return is_known(word, self.known)
 
     def _looks_like_typo(self, word: str) -> bool:
         """A word of three letters or more that training never said, one edit from one it did (shorter words

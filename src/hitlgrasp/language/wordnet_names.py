@@ -24,6 +24,11 @@ WORD = re.compile(r"[a-z0-9]+(?:[-'][a-z0-9]+)*", re.IGNORECASE)
 POSSESSIVE = re.compile(r"'s$")
 
 
+def is_known(word: str, known: frozenset[str]) -> bool:
+    """Whether training said the word: each part of a hyphenated word, its possessive left out."""
+    return all(part in known for part in re.split(r"[-']", POSSESSIVE.sub("", word)))
+
+
 @lru_cache(maxsize=1)
 def wordnet_table() -> dict[str, str]:
     """Name (lower case, words split by single spaces) -> class."""
@@ -64,7 +69,7 @@ class NameMapper:
         return matches, [m.group(0).lower() for m in matches]
 
     def _is_known(self, word: str) -> bool:
-        return all(part in self.known for part in re.split(r"[-']", POSSESSIVE.sub("", word)))
+        return is_known(word, self.known)
 
     def _lookup(self, words: list[str]) -> str | None:
         """The class a name stands for, its possessive kept ("the stapling machine's left")."""
