@@ -31,7 +31,7 @@ def test_every_beam_has_the_same_features_whether_borne_out_or_not():
     assert rows[1][4] == 1.0 and rows[0][4] == 0.0 and rows[2][4] == 0.0  # only "left of" is borne out
     assert rows[1][2] == 0.0 and rows[0][2] == 1.0  # the most probable beam is marked
     unreadable = beam_features(Caption("apple apple", -0.1), 0, -0.1, SCENE, 0.3, 320, 240)
-    assert unreadable[3] == 0.0 and unreadable[-43:] == [0.0] * 43
+    assert unreadable[3] == 0.0 and unreadable[-47:] == [0.0] * 47
 
 
 def test_the_ranker_says_the_beam_it_rates_best_and_ties_go_to_the_more_probable():
@@ -53,6 +53,18 @@ def test_the_subject_class_is_a_feature_even_when_no_region_bears_the_sentence_o
     rows = all_features(BEAMS, SCENE, 0.3, 320, 240)
     assert rows[1][22 + CLASSES.index("apple")] == 1.0 and sum(rows[1][22:53]) == 1.0
     assert rows[2][22 + CLASSES.index("tape")] == 1.0  # no tape is detected
+
+
+def test_one_class_named_twice_and_one_box_inside_the_other_are_features():
+    nested = Regions(torch.tensor([[10.0, 10, 110, 90], [30, 20, 60, 50], [200, 10, 240, 50]]),
+                     torch.tensor([CLASSES.index(n) for n in ("box", "box", "apple")]),
+                     torch.tensor([0.9, 0.8, 0.7]), torch.zeros(3, 0))
+    stacked = beam_features(Caption("box on box", -0.3), 0, -0.3, nested, 0.3, 320, 240)
+    assert stacked[53:] == [1.0, 0.0, 1.0, 1.0]  # the small box lies wholly inside the big one
+    beside = beam_features(Caption("apple on the right of box", -0.3), 0, -0.3, nested, 0.3, 320, 240)
+    assert beside[53:] == [0.0, 0.0, 0.0, 0.0]  # neither box reaches into the other
+    unborne = beam_features(Caption("tape on tape", -0.3), 0, -0.3, nested, 0.3, 320, 240)
+    assert unborne[53:] == [1.0, 0.0, 0.0, 0.0]
 
 
 def test_a_ranker_fitted_on_fewer_features_reads_the_first_ones():

@@ -36,10 +36,11 @@ def beam_features(beam: Caption, rank: int, top: float, regions: Regions, min_sc
     log-probability; boxes in the ``width`` x ``height`` detector input)."""
     found = backing(beam.text, regions, min_score)
     classes = subject_class(beam.text)
+    same = float(names_one_class_twice(beam.text))
     values = [beam.log_probability, beam.log_probability - top, float(rank == 0), float(found.relation is not None),
               float(bool(found.pairs)), *(float(found.relation == r) for r in RELATIONS), math.log1p(len(found.pairs))]
     if not found.pairs:
-        return values + [0.0] * 12 + classes
+        return values + [0.0] * 12 + classes + [same, 0.0, 0.0, 0.0]
     s, o = max(found.pairs, key=lambda pair: float(found.scores[pair[0]] * found.scores[pair[1]]))
     subject, obj = found.boxes[s], found.boxes[o]
     dx = float((subject[0] + subject[2] - obj[0] - obj[2]) / 2 / width)
@@ -52,7 +53,30 @@ def beam_features(beam: Caption, rank: int, top: float, regions: Regions, min_sc
                      math.log(float((obj[2] - obj[0]) * (obj[3] - obj[1])) / area + 1e-4), math.log1p(overlaps),
                      abs(dx) * float(found.relation in ("left", "right")),
                      dy * float(found.relation in ("on", "under")), *border_features(subject, width, height),
-                     *classes]
+                     *classes, *pair_shape(subject, obj, found.relation, same)]
+
+
+def names_one_class_twice(text: str) -> bool:
+    """Whether the sentence's subject and object are of one class ("box on box"): the robot says so mostly
+    about one object that the detector offered twice, or about a second object of the class it made up."""
+    try:
+        parsed = parse_description(text)
+    except DescriptionError:
+        return False
+    return parsed.subject == parsed.object
+
+
+def pair_shape(subject: torch.Tensor, obj: torch.Tensor, relation: str | None, same: float) -> list[float]:
+    """The share of the smaller box that lies inside the other, once where the sentence says "left" or
+    "right" (a small object resting on a big one has a centre left or right of the big one's centre too) and
+    once where it says "on" or "under"; and that share where the sentence names one class twice (one
+    object's box and a part of it)."""
+    low, high = torch.maximum(subject[:2], obj[:2]), torch.minimum(subject[2:], obj[2:])
+    inside = float((high - low).clamp(min=0).prod())
+    smaller = min(float((b[2:] - b[:2]).clamp(min=1.0).prod()) for b in (subject, obj))
+    share = inside / smaller
+    return [same, share * float(relation in ("left", "right")), share * float(relation in ("on", "under")),
+            share * same]
 
 
 def subject_class(text: str) -> list[float]:

@@ -11,10 +11,10 @@ from hitlgrasp.engine.settings import TrainSettings
 
 Count = Annotated[int, Field(ge=1)]
 Unit = Annotated[float, Field(ge=0, lt=1)]
-BEAM_FEATURES = 53  # what beam_ranker.beam_features reads of one beam
+BEAM_FEATURES = 57  # what beam_ranker.beam_features reads of one beam
 # a ranker reads the first N of them (features are only ever appended): 20 before the image-edge features,
-# 22 before the subject's class
-RANKER_SIZES = (20, 22, BEAM_FEATURES)
+# 22 before the subject's class, 53 before the pair's shape (one class named twice, one box inside the other)
+RANKER_SIZES = (20, 22, 53, BEAM_FEATURES)
 
 
 class BeamRanker(Section):
