@@ -112,6 +112,21 @@ def checked_split(dataset_class: type, root: Path, split: str | None, width: int
     return dataset
 
 
+def checked_extra_roots(dataset_class: type, roots: Sequence[str], trained_root: Path, width: int, height: int,
+                        **options: Any) -> list[Any]:
+    """Every image of each extra root, with its mirror, each checked as ``checked_split`` does; ValueError for
+    one that is not a directory or is the root trained on itself (its val and test images must stay unseen)."""
+    sets = []
+    for root in map(Path, roots):
+        if not root.is_dir():
+            raise ValueError(f"train.extra_roots: {root} is not a directory")
+        if root.resolve() == trained_root.resolve():
+            raise ValueError(f"train.extra_roots: {root} is the root trained on; its val and test images "
+                             "must stay unseen")
+        sets.append(checked_split(dataset_class, root, None, width, height, flip=True, **options))
+    return sets
+
+
 def checked_train_and_val(dataset_class: type, root: Path, width: int, height: int, **train_options: Any
                           ) -> tuple[Any, Any]:
     """A model family's train split (with mirrored copies and ``train_options``) and val split, both checked

@@ -56,3 +56,26 @@ def test_detected_box_is_the_best_overlap_above_the_bar():
     regions = torch.tensor([[0.0, 0.0, 5.0, 5.0], [11.0, 10.0, 31.0, 30.0], [10.0, 10.0, 20.0, 30.0]])
     assert torch.equal(training.detected_box(regions, k), regions[1])
     assert training.detected_box(regions[:1], k) is None and training.detected_box(None, k) is None
+
+
+def test_extra_roots_add_every_image_and_its_mirror(tmp_path):
+    import shutil
+
+    import pytest
+
+    from hitlgrasp.config import ConfigError
+    from hitlgrasp.data.records import SceneRecords
+    from hitlgrasp.models.grasp_detector.registration import training as grasp_training
+
+    extra = tmp_path / "other_seed"
+    shutil.copytree(SAMPLE_SIM, extra)
+    _, alone = grasp_training(tiny_run(), SAMPLE_SIM)
+    _, more = grasp_training(tiny_run(train={"extra_roots": (str(extra),)}), SAMPLE_SIM)
+    assert len(more) == len(alone) + 2 * len(SceneRecords(extra, None))
+    assert more[len(alone)].image_id == SceneRecords(extra, None)[0].image_id
+    assert more[len(more) - 1].flipped
+    for root, message in ((SAMPLE_SIM, "unseen"), (tmp_path / "nowhere", "not a directory")):
+        with pytest.raises(ConfigError, match=message):
+            grasp_training(tiny_run(train={"extra_roots": (str(root),)}), SAMPLE_SIM)
+    with pytest.raises(ConfigError, match="k_from_regions"):
+        grasp_training(tiny_run(train={"extra_roots": (str(extra),), "k_from_regions": 0.5}), SAMPLE_SIM)

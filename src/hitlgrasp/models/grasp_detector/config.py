@@ -63,6 +63,9 @@ class GraspTrainSettings(TrainSettings):
     # overlaps it most, if by IoU >= 0.5), as the pipelines hand K-GPN, instead of its labelled box
     k_from_regions: Annotated[float, Field(ge=0, le=1)] = 0.0
     k_detector: str = "weights/region_detector"  # the region detector those boxes come from
+    # more generated roots to learn from, every image of each (and its mirror): scenes of another seed, never
+    # the val or test images of the root trained on
+    extra_roots: tuple[str, ...] = ()
 
 
 class GraspEvalSettings(Section):

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from hitlgrasp.config import ConfigError
 from hitlgrasp.models.grasp_detector.config import GraspRunConfig, upgrade_legacy_info
 from hitlgrasp.paths import DEFAULT_GRASP_WEIGHTS
 from hitlgrasp.registry import EvalReport, EvalRequest, TaskSpec, register
@@ -17,15 +18,25 @@ def build_model(config: GraspRunConfig) -> Any:
 
 
 def training(config: GraspRunConfig, data: Path) -> tuple[Any, Any]:
-    """The task (validating on val) and the train split with mirrored copies."""
+    """The task (validating on val) and the train split with mirrored copies, with every image of
+    ``train.extra_roots``."""
+    from torch.utils.data import ConcatDataset
+
     from hitlgrasp.data.grasp_dataset import GraspDataset
-    from hitlgrasp.data.records import checked_train_and_val
+    from hitlgrasp.data.records import checked_extra_roots, checked_train_and_val
     from hitlgrasp.models.grasp_detector.training import GraspTask, training_region_boxes
 
     m = config.model
+    if config.train.extra_roots and config.train.k_from_regions:
+        raise ConfigError("train.k_from_regions reads the regions of the root trained on only; "
+                          "leave train.extra_roots empty with it")
     train_set, val_set = checked_train_and_val(GraspDataset, data, m.width, m.height)
+    try:
+        extra = checked_extra_roots(GraspDataset, config.train.extra_roots, data, m.width, m.height)
+    except ValueError as err:
+        raise ConfigError(str(err)) from None
     regions = training_region_boxes(data, config) if m.use_k and config.train.k_from_regions else None
-    return GraspTask(config, val_set, regions), train_set
+    return GraspTask(config, val_set, regions), ConcatDataset([train_set, *extra]) if extra else train_set
 
 
 def eval_options() -> list[Any]:

@@ -41,21 +41,15 @@ def _stage_config(config: RegionDetectorRunConfig) -> RegionDetectorRunConfig:
 
 
 def _extra_images(config: RegionDetectorRunConfig, data: Path, class_maps: bool) -> list[Any]:
-    """Every image of each of ``train.extra_roots`` with its mirror, each checked now; ConfigError for the
-    root trained on itself (its val and test images would be learnt) or one that does not exist."""
+    """Every image of each of ``train.extra_roots`` with its mirror; ConfigError for a root that cannot be."""
     from hitlgrasp.data.detection_dataset import DetectionDataset
-    from hitlgrasp.data.records import checked_split
+    from hitlgrasp.data.records import checked_extra_roots
 
-    sets = []
-    for root in map(Path, config.train.extra_roots):
-        if not root.is_dir():
-            raise ConfigError(f"train.extra_roots: {root} is not a directory")
-        if root.resolve() == data.resolve():
-            raise ConfigError(f"train.extra_roots: {root} is the root trained on; its val and test images "
-                              "must stay unseen")
-        sets.append(checked_split(DetectionDataset, root, None, config.model.width, config.model.height,
-                                  flip=True, class_maps=class_maps))
-    return sets
+    try:
+        return checked_extra_roots(DetectionDataset, config.train.extra_roots, data, config.model.width,
+                                   config.model.height, class_maps=class_maps)
+    except ValueError as err:
+        raise ConfigError(str(err)) from None
 
 
 def training(config: RegionDetectorRunConfig, data: Path) -> tuple[Any, Any]:
