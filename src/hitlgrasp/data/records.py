@@ -15,6 +15,7 @@ from typing import Any
 
 from PIL import Image
 
+from hitlgrasp.config import ConfigError
 from hitlgrasp.data.lvmrd import Description, LvmrdAnnotation, lvmrd_path, read_lvmrd
 from hitlgrasp.data.vmrd import image_path, list_image_ids, read_scene
 from hitlgrasp.structures.scene import Scene
@@ -114,14 +115,15 @@ def checked_split(dataset_class: type, root: Path, split: str | None, width: int
 
 def checked_extra_roots(dataset_class: type, roots: Sequence[str], trained_root: Path, width: int, height: int,
                         **options: Any) -> list[Any]:
-    """Every image of each extra root, with its mirror, each checked as ``checked_split`` does; ValueError for
-    one that is not a directory or is the root trained on itself (its val and test images must stay unseen)."""
+    """Every image of each extra root (``train.extra_roots``), with its mirror, each checked as ``checked_split``
+    does; ConfigError for one that is not a directory or is the root trained on itself (its val and test images
+    must stay unseen)."""
     sets = []
     for root in map(Path, roots):
         if not root.is_dir():
-            raise ValueError(f"train.extra_roots: {root} is not a directory")
+            raise ConfigError(f"train.extra_roots: {root} is not a directory")
         if root.resolve() == trained_root.resolve():
-            raise ValueError(f"train.extra_roots: {root} is the root trained on; its val and test images "
+            raise ConfigError(f"train.extra_roots: {root} is the root trained on; its val and test images "
                              "must stay unseen")
         sets.append(checked_split(dataset_class, root, None, width, height, flip=True, **options))
     return sets

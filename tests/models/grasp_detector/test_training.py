@@ -1,7 +1,13 @@
+import shutil
+
+import pytest
 import torch
 
+from hitlgrasp.config import ConfigError
 from hitlgrasp.data.grasp_dataset import GraspDataset
+from hitlgrasp.data.records import SceneRecords
 from hitlgrasp.models.grasp_detector import training
+from hitlgrasp.models.grasp_detector.registration import training as grasp_training
 from hitlgrasp.models.grasp_detector.training import GraspTask
 from tiny import SAMPLE_SIM, tiny_run
 
@@ -59,14 +65,6 @@ def test_detected_box_is_the_best_overlap_above_the_bar():
 
 
 def test_extra_roots_add_every_image_and_its_mirror(tmp_path):
-    import shutil
-
-    import pytest
-
-    from hitlgrasp.config import ConfigError
-    from hitlgrasp.data.records import SceneRecords
-    from hitlgrasp.models.grasp_detector.registration import training as grasp_training
-
     extra = tmp_path / "other_seed"
     shutil.copytree(SAMPLE_SIM, extra)
     _, alone = grasp_training(tiny_run(), SAMPLE_SIM)

@@ -31,10 +31,7 @@ def training(config: GraspRunConfig, data: Path) -> tuple[Any, Any]:
         raise ConfigError("train.k_from_regions reads the regions of the root trained on only; "
                           "leave train.extra_roots empty with it")
     train_set, val_set = checked_train_and_val(GraspDataset, data, m.width, m.height)
-    try:
-        extra = checked_extra_roots(GraspDataset, config.train.extra_roots, data, m.width, m.height)
-    except ValueError as err:
-        raise ConfigError(str(err)) from None
+    extra = checked_extra_roots(GraspDataset, config.train.extra_roots, data, m.width, m.height)
     regions = training_region_boxes(data, config) if m.use_k and config.train.k_from_regions else None
     return GraspTask(config, val_set, regions), ConcatDataset([train_set, *extra]) if extra else train_set
 

@@ -40,25 +40,13 @@ def _stage_config(config: RegionDetectorRunConfig) -> RegionDetectorRunConfig:
     return config.model_copy(update={"model": start.model.model_copy(update=change)})
 
 
-def _extra_images(config: RegionDetectorRunConfig, data: Path, class_maps: bool) -> list[Any]:
-    """Every image of each of ``train.extra_roots`` with its mirror; ConfigError for a root that cannot be."""
-    from hitlgrasp.data.detection_dataset import DetectionDataset
-    from hitlgrasp.data.records import checked_extra_roots
-
-    try:
-        return checked_extra_roots(DetectionDataset, config.train.extra_roots, data, config.model.width,
-                                   config.model.height, class_maps=class_maps)
-    except ValueError as err:
-        raise ConfigError(str(err)) from None
-
-
 def training(config: RegionDetectorRunConfig, data: Path) -> tuple[Any, Any]:
     """The task (validating on val) and the train split with mirrored copies, with every image of
     ``train.extra_roots``."""
     from torch.utils.data import ConcatDataset
 
     from hitlgrasp.data.detection_dataset import DetectionDataset
-    from hitlgrasp.data.records import checked_train_and_val
+    from hitlgrasp.data.records import checked_extra_roots, checked_train_and_val
     from hitlgrasp.models.region_detector.training import RegionDetectorTask
 
     if config.train.stage != "detector":
@@ -68,7 +56,8 @@ def training(config: RegionDetectorRunConfig, data: Path) -> tuple[Any, Any]:
         raise ConfigError("train.class_map_weight needs model.dense_class_head true")
     class_maps = bool(config.train.class_map_weight)
     train_set, val_set = checked_train_and_val(DetectionDataset, data, m.width, m.height, class_maps=class_maps)
-    extra = _extra_images(config, data, class_maps)
+    extra = checked_extra_roots(DetectionDataset, config.train.extra_roots, data, m.width, m.height,
+                                class_maps=class_maps)
     return RegionDetectorTask(config, val_set), ConcatDataset([train_set, *extra]) if extra else train_set
 
 
