@@ -138,3 +138,19 @@ def test_export_changes_a_setting_only_while_the_weights_still_load(tmp_path: Pa
     assert result.exit_code == 1 and "does not fit" in result.output
     assert load(out).config.model.edge_threshold == 0.4  # the earlier export is still there, untouched
     assert sorted(p.name for p in tmp_path.iterdir()) == ["graph.json", "graph.safetensors"]
+
+
+def test_export_over_a_file_says_which_model_setting_it_drops(tmp_path: Path):
+    from hitlgrasp.registry import load
+
+    source = Path("weights/scene_graph")
+    out = tmp_path / "graph"
+    assert run("export", source, "--out", out, "--set", "model.edge_threshold=0.4").exit_code == 0
+    result = run("export", source, "--out", out, "--force")  # from the run config again, without the --set
+    assert result.exit_code == 0, result.output
+    before = load(source).config.model.edge_threshold
+    assert f"model.edge_threshold is {before}, 0.4 in the file replaced" in result.output
+    assert "--set model.edge_threshold=0.4 keeps it" in result.output
+    assert load(out).config.model.edge_threshold == before
+    again = run("export", source, "--out", out, "--force")
+    assert again.exit_code == 0 and "note:" not in again.output

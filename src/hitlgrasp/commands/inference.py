@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import click
@@ -43,6 +44,7 @@ def export_command(checkpoint: Path, out: Path, full_precision: bool, overrides:
             for path in paths(draft):
                 path.unlink(missing_ok=True)
             raise CheckpointError(f"with {' '.join(overrides)}: {err}") from None
+        dropped = changed_model_settings(paths(out)[1], config.model_dump(mode="json")["model"])
         for source, target in zip(paths(draft), paths(out)):
             source.replace(target)
         written = paths(out)[0]
@@ -51,6 +53,22 @@ def export_command(checkpoint: Path, out: Path, full_precision: bool, overrides:
     except CheckpointError as err:
         fail(str(err))
     click.echo(f"wrote {written} ({written.stat().st_size / 1e6:.1f} MB) and {paths(out)[1]}")
+    for key, (before, now) in dropped.items():
+        click.echo(f"note: model.{key} is {json.dumps(now)}, {json.dumps(before)} in the file replaced "
+                   f"(--set model.{key}={json.dumps(before)} keeps it)", err=True)
+
+
+def changed_model_settings(replaced_json: Path, model: dict) -> dict[str, tuple]:
+    """The model settings (before, now) in which the file an export replaces differs from the export: an
+    inference setting chosen on val at an earlier export (``--set``) is otherwise lost without a word when
+    the next checkpoint is exported from its run config. Nothing when no readable file is replaced."""
+    try:
+        before = json.loads(replaced_json.read_text())["config"]["model"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return {}
+    if not isinstance(before, dict):
+        return {}
+    return {key: (before[key], value) for key, value in model.items() if key in before and before[key] != value}
 
 
 @click.command("ground")
@@ -65,8 +83,6 @@ def export_command(checkpoint: Path, out: Path, full_precision: bool, overrides:
 def ground_command(image: Path, text: str, encoder: str, checkpoint: Path | None, no_regions: bool,
                    as_json: bool) -> None:
     """Find the object a sentence means in IMAGE (any image file), or say it is not there."""
-    import json
-
     from hitlgrasp.data.images import ImageError, read_image
     from hitlgrasp.engine.checkpoint import CheckpointError
     from hitlgrasp.language.sentences import SentenceError, check_sentence
@@ -103,8 +119,6 @@ def ground_command(image: Path, text: str, encoder: str, checkpoint: Path | None
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
 def explain_command(image: Path, checkpoint: Path | None, as_json: bool) -> None:
     """Say which object the robot would pick in IMAGE (any image file) and why, with its confidence."""
-    import json
-
     from hitlgrasp.data.images import ImageError, read_image
     from hitlgrasp.engine.checkpoint import CheckpointError
     from hitlgrasp.models.captioner.inference import Explainer
