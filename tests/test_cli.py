@@ -154,3 +154,17 @@ def test_export_over_a_file_says_which_model_setting_it_drops(tmp_path: Path):
     assert load(out).config.model.edge_threshold == before
     again = run("export", source, "--out", out, "--force")
     assert again.exit_code == 0 and "note:" not in again.output
+
+
+def test_export_names_a_long_setting_it_drops_without_printing_it(tmp_path: Path):
+    import json
+
+    source = Path("weights/captioner")
+    out = tmp_path / "captioner"
+    ranker = json.loads(Path("weights/captioner.json").read_text())["config"]["model"]["beam_ranker"]
+    assert ranker is not None
+    assert run("export", source, "--out", out, "--set", "model.beam_ranker=null").exit_code == 0
+    result = run("export", source, "--out", out, "--force")
+    assert result.exit_code == 0, result.output
+    assert "note: model.beam_ranker differs from the file replaced" in result.output
+    assert str(ranker["weights"][0]) not in result.output

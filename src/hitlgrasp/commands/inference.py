@@ -54,8 +54,12 @@ def export_command(checkpoint: Path, out: Path, full_precision: bool, overrides:
         fail(str(err))
     click.echo(f"wrote {written} ({written.stat().st_size / 1e6:.1f} MB) and {paths(out)[1]}")
     for key, (before, now) in dropped.items():
-        click.echo(f"note: model.{key} is {json.dumps(now)}, {json.dumps(before)} in the file replaced "
-                   f"(--set model.{key}={json.dumps(before)} keeps it)", err=True)
+        was, value = json.dumps(before), json.dumps(now)
+        if len(was) + len(value) > 80:  # a fitted table (a beam ranker, say): its name is what matters
+            click.echo(f"note: model.{key} differs from the file replaced", err=True)
+        else:
+            click.echo(f"note: model.{key} is {value}, {was} in the file replaced (--set model.{key}={was} "
+                       "keeps it)", err=True)
 
 
 def changed_model_settings(replaced_json: Path, model: dict) -> dict[str, tuple]:
