@@ -44,7 +44,7 @@ def export_command(checkpoint: Path, out: Path, full_precision: bool, overrides:
             for path in paths(draft):
                 path.unlink(missing_ok=True)
             raise CheckpointError(f"with {' '.join(overrides)}: {err}") from None
-        dropped = changed_model_settings(paths(out)[1], config.model_dump(mode="json")["model"])
+        dropped = changed_model_settings(out, config.model_dump(mode="json")["model"])
         for source, target in zip(paths(draft), paths(out)):
             source.replace(target)
         written = paths(out)[0]
@@ -62,13 +62,15 @@ def export_command(checkpoint: Path, out: Path, full_precision: bool, overrides:
                        "keeps it)", err=True)
 
 
-def changed_model_settings(replaced_json: Path, model: dict) -> dict[str, tuple]:
+def changed_model_settings(replaced: Path, model: dict) -> dict[str, tuple]:
     """The model settings (before, now) in which the file an export replaces differs from the export: an
     inference setting chosen on val at an earlier export (``--set``) is otherwise lost without a word when
     the next checkpoint is exported from its run config. Nothing when no readable file is replaced."""
+    from hitlgrasp.engine.checkpoint import CheckpointError, read_info
+
     try:
-        before = json.loads(replaced_json.read_text())["config"]["model"]
-    except (OSError, ValueError, KeyError, TypeError):
+        before = read_info(replaced).get("config", {}).get("model")
+    except (CheckpointError, AttributeError):
         return {}
     if not isinstance(before, dict):
         return {}
