@@ -2,13 +2,26 @@ import pytest
 import torch
 
 from hitlgrasp.language.text_encoders import BertSentenceEncoder
+from hitlgrasp.models.half_weights import available as half_weights_available
 
 TEXTS = ["toothpaste on box", "can you hand me the mug that sits on the carton to the left of the apple?"]
+# how far each inference path may move BERT's vectors, relative to their norm (half weights: their rounding)
+TOLERANCE = {False: 1e-5, True: 2e-3}
+PATHS = [False, pytest.param(True, marks=pytest.mark.skipif(not half_weights_available(),
+                                                            reason="no fbgemm half-precision product here"))]
 
 
 @pytest.fixture(scope="module")
 def encoder() -> BertSentenceEncoder:
     return BertSentenceEncoder(None).eval()
+
+
+@pytest.fixture(params=PATHS, ids=["fused", "half-weights"])
+def half_weights(request, encoder):
+    saved = encoder._fused.half_weights
+    encoder._fused.half_weights, encoder._fused._layers = request.param, None
+    yield request.param
+    encoder._fused.half_weights, encoder._fused._layers = saved, None
 
 
 def _hugging_face(encoder: BertSentenceEncoder, texts: list[str]):
@@ -17,8 +30,12 @@ def _hugging_face(encoder: BertSentenceEncoder, texts: list[str]):
         return [t.detach() for t in encoder.encode(texts)]
 
 
+def _close(mine: torch.Tensor, theirs: torch.Tensor, half_weights: bool) -> bool:
+    return bool(((mine - theirs).norm(dim=-1) <= TOLERANCE[half_weights] * theirs.norm(dim=-1)).all())
+
+
 @pytest.mark.parametrize("pooling", ["cls", "mean"])
-def test_fused_layers_give_bert_own_vectors_for_a_padded_batch(encoder, pooling):
+def test_inference_layers_give_bert_own_vectors_for_a_padded_batch(encoder, half_weights, pooling):
     encoder.pooling = pooling
     try:
         with torch.no_grad():
@@ -26,13 +43,16 @@ def test_fused_layers_give_bert_own_vectors_for_a_padded_batch(encoder, pooling)
         ref_pooled, ref_tokens, ref_mask = _hugging_face(encoder, TEXTS)
     finally:
         encoder.pooling = "cls"
-    assert encoder._fused._layers is not None  # the fused path ran
+    assert encoder._fused._layers is not None  # the inference path ran
     assert torch.equal(mask, ref_mask) and not mask[0].all()  # the short sentence is padded
-    assert torch.allclose(pooled, ref_pooled, atol=1e-4)
-    assert torch.allclose(tokens[mask], ref_tokens[mask], atol=1e-4)
+    assert _close(pooled, ref_pooled, half_weights)
+    assert _close(tokens[mask], ref_tokens[mask], half_weights)
+    with torch.no_grad():  # padding changes nothing: the short sentence alone gives the same vectors
+        alone = encoder.encode(TEXTS[:1])
+    assert _close(alone[1][0], tokens[0, : alone[1].shape[1]], half_weights)
 
 
-def test_a_changed_weight_is_used_by_the_fused_layers(encoder):
+def test_a_changed_weight_is_used_by_the_inference_layers(encoder, half_weights):
     query = encoder.bert.encoder.layer[2].attention.self.query.weight
     saved = query.detach().clone()
     try:
@@ -40,8 +60,8 @@ def test_a_changed_weight_is_used_by_the_fused_layers(encoder):
             before = encoder.encode(TEXTS[:1])[0]
             query.mul_(1.5)
             after = encoder.encode(TEXTS[:1])[0]
-        assert not torch.allclose(before, after, atol=1e-3)
-        assert torch.allclose(after, _hugging_face(encoder, TEXTS[:1])[0], atol=1e-4)
+        assert not _close(after, before, True)
+        assert _close(after, _hugging_face(encoder, TEXTS[:1])[0], half_weights)
     finally:
         with torch.no_grad():
             query.copy_(saved)

@@ -1,4 +1,4 @@
-"""BERT's encoder layers run as PyTorch's own Transformer layers, for inference.
+"""BERT's encoder layers run outside Hugging Face's modules, for inference.
 
 A person's correction is one short sentence, and Hugging Face's BERT spends most of its time on one such
 sentence in Python between small matrix products. ``nn.TransformerEncoderLayer`` in eval mode runs a whole
@@ -7,12 +7,22 @@ weights. This gives BERT's hidden states up to float rounding in about three qua
 sentence, timed alone on a 2-core CPU). The layers
 share every weight with the BERT model but the query, key and value matrices, which the fused layer wants
 as one; those are copied again whenever a weight of BERT changes.
+
+On one sentence those matrix products are bound by reading the 42 MB of weights, not by arithmetic. Where
+PyTorch has fbgemm's half-precision product (x86 CPUs; ``models/half_weights.py``), :class:`HalfWeightLayer`
+keeps each layer's four matrices as packed half-precision copies: MiniLM's six layers take about 6 ms on one
+sentence instead of 9.7, and the last layer's vectors move by about 5e-4 of their norm.
 """
 
 from __future__ import annotations
 
 import torch
+import torch.nn.functional as F
 from torch import Tensor, nn
+
+from hitlgrasp.models.half_weights import available as half_weights_available
+from hitlgrasp.models.half_weights import linear as half_linear
+from hitlgrasp.models.half_weights import pack as half_pack
 
 
 def supported(config) -> bool:
@@ -41,21 +51,47 @@ def fused_layer(bert_layer: nn.Module, config) -> nn.TransformerEncoderLayer:
     return layer.eval()
 
 
-class FusedBert:
-    """Hidden states of a Hugging Face BERT model (embeddings, then every layer) through fused layers; for
-    use without gradients and with the model in eval mode."""
+class HalfWeightLayer:
+    """One BERT layer with its matrices packed in half precision for fbgemm (inference only; the layer norms
+    are BERT's own modules, shared). Called as ``nn.TransformerEncoderLayer`` is."""
 
-    def __init__(self, bert: nn.Module):
+    def __init__(self, bert_layer: nn.Module, config):
+        attention, heads = bert_layer.attention, bert_layer.attention.self
+        self.qkv = half_pack(torch.cat([heads.query.weight, heads.key.weight, heads.value.weight]),
+                             torch.cat([heads.query.bias, heads.key.bias, heads.value.bias]))
+        self.out, self.up, self.down = (half_pack(m.weight, m.bias) for m in (
+            attention.output.dense, bert_layer.intermediate.dense, bert_layer.output.dense))
+        self.norm1, self.norm2 = attention.output.LayerNorm, bert_layer.output.LayerNorm
+        self.heads = config.num_attention_heads
+
+    def __call__(self, x: Tensor, src_key_padding_mask: Tensor | None = None) -> Tensor:
+        linear = half_linear
+        n, t, d = x.shape
+        q, k, v = linear(x, self.qkv).view(n, t, 3, self.heads, d // self.heads).permute(2, 0, 3, 1, 4).unbind(0)
+        mask = None if src_key_padding_mask is None else ~src_key_padding_mask[:, None, None, :]
+        attended = F.scaled_dot_product_attention(q, k, v, attn_mask=mask).transpose(1, 2).reshape(n, t, d)
+        x = self.norm1(x + linear(attended, self.out))
+        return self.norm2(x + linear(F.gelu(linear(x, self.up)), self.down))
+
+
+class FusedBert:
+    """Hidden states of a Hugging Face BERT model (embeddings, then every layer) through fused layers, or with
+    ``half_weights`` (the default where fbgemm has it) through :class:`HalfWeightLayer`; for use without
+    gradients and with the model in eval mode."""
+
+    def __init__(self, bert: nn.Module, half_weights: bool | None = None):
         self.bert = bert
-        self._layers: tuple[tuple, list[nn.TransformerEncoderLayer]] | None = None
+        self.half_weights = half_weights_available() if half_weights is None else half_weights
+        self._layers: tuple[tuple, list] | None = None
 
     def _state(self) -> tuple:
         return tuple((t.data_ptr(), t._version, t.dtype, t.device) for t in self.bert.encoder.parameters())
 
-    def layers(self) -> list[nn.TransformerEncoderLayer]:
+    def layers(self) -> list:
         state = self._state()
         if self._layers is None or self._layers[0] != state:
-            self._layers = (state, [fused_layer(layer, self.bert.config) for layer in self.bert.encoder.layer])
+            make = HalfWeightLayer if self.half_weights else fused_layer
+            self._layers = (state, [make(layer, self.bert.config) for layer in self.bert.encoder.layer])
         return self._layers[1]
 
     def hidden_states(self, input_ids: Tensor, attention_mask: Tensor, token_type_ids: Tensor | None = None

@@ -59,6 +59,12 @@ class BertSentenceEncoder(nn.Module):
     def forward(self, texts: list[str]) -> Tensor:
         return self.encode(texts)[0]
 
+    def use_half_weights(self, on: bool) -> None:
+        """Whether inference multiplies by half-precision copies of BERT's matrices (bert_inference.py); on by
+        default where PyTorch has the product. A benchmark turns it off to compare."""
+        if self._fused is not None:
+            self._fused.half_weights, self._fused._layers = on, None
+
     def whole_words(self) -> frozenset[str]:
         """The words its vocabulary holds whole (not as word pieces): what it knows how to spell."""
         return frozenset(w for w in self.tokenizer.get_vocab() if w.isalpha() and w.isascii() and w.islower())

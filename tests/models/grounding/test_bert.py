@@ -37,7 +37,8 @@ def test_frozen_vectors_are_cached_and_equal_to_a_fresh_encoding(frozen):
     frozen.train()
     assert not frozen.text_encoder.training  # no dropout in a frozen encoder, so a cache is exact
     a = frozen.sentence_vectors(["toothpaste on box", "the mug on the carton"])
-    b = frozen.text_encoder(["the mug on the carton"])
+    with torch.no_grad():  # the inference path that the cache was filled by
+        b = frozen.text_encoder(["the mug on the carton"])
     assert torch.allclose(a[1], b[0], atol=1e-5) and "toothpaste on box" in frozen._text_cache
 
 
