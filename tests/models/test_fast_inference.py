@@ -79,3 +79,13 @@ def test_a_network_that_cannot_be_traced_runs_as_it_is():
     x = torch.rand(1, 3, 8, 8)
     with torch.no_grad():
         assert torch.equal(fast(x), net(x)) and fast._copy[1] is None
+
+
+def test_a_network_first_built_under_inference_mode_runs_there_and_after():
+    x = torch.rand(1, 3, 16, 20)
+    with torch.inference_mode():  # a user's context in which the weights are first loaded
+        net = _trained()
+        fast = FastInference(net)
+        inside = fast(x)["8"]
+    with torch.no_grad():
+        assert torch.allclose(fast(x)["8"], inside, atol=1e-6)

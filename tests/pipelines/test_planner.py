@@ -137,3 +137,12 @@ def test_the_pipelines_grasp_with_the_flip_their_k_gpn_was_evaluated_with():
         expected = model.predict(x, k, top=planner.top, flip_test=flip)[0]
         assert len(grasps) == len(expected) > 0
         assert all(abs(a.score - b.score) < 1e-4 for a, b in zip(grasps, expected))
+
+
+def test_a_planner_first_used_under_inference_mode_plans_there_and_after():
+    record = SceneRecords(SAMPLE_SIM, "test")[0]
+    fresh = Planner()  # its weights load lazily, here inside the user's inference_mode
+    with torch.inference_mode():
+        inside = fresh.scene_text(fresh.features(record.load_image()), "bert")
+    after = fresh.scene_text(fresh.features(record.load_image()), "bert")
+    assert inside.explanation == after.explanation and inside.box == after.box

@@ -20,6 +20,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
+from hitlgrasp.models.fast_inference import weights_state
 from hitlgrasp.models.half_weights import available as half_weights_available
 from hitlgrasp.models.half_weights import linear as half_linear
 from hitlgrasp.models.half_weights import pack as half_pack
@@ -85,7 +86,7 @@ class FusedBert:
         self._layers: tuple[tuple, list] | None = None
 
     def _state(self) -> tuple:
-        return tuple((t.data_ptr(), t._version, t.dtype, t.device) for t in self.bert.encoder.parameters())
+        return weights_state(self.bert.encoder.parameters())
 
     def layers(self) -> list:
         state = self._state()

@@ -10,12 +10,20 @@ checkpoint, a training step, a move to another device or dtype).
 from __future__ import annotations
 
 import copy
+from collections.abc import Iterable
 from typing import Any
 
 import torch
 from torch import Tensor, nn
 from torch.fx.experimental.optimization import fuse
 from torch.fx.proxy import TraceError
+
+
+def weights_state(tensors: Iterable[Tensor]) -> tuple:
+    """What says that a copy made from ``tensors`` is out of date: each one's storage, in-place version, dtype
+    and device. A tensor made under ``torch.inference_mode`` (weights first loaded inside it) keeps no
+    version and cannot be changed in place outside it, so it counts as version 0."""
+    return tuple((t.data_ptr(), 0 if t.is_inference() else t._version, t.dtype, t.device) for t in tensors)
 
 
 def contiguous(out: Any) -> Any:
@@ -45,8 +53,7 @@ class FastInference:
         self._copy: tuple[tuple, nn.Module] | None = None
 
     def _state(self) -> tuple:
-        return tuple((t.data_ptr(), t._version, t.dtype, t.device)
-                     for t in (*self.network.parameters(), *self.network.buffers()))
+        return weights_state((*self.network.parameters(), *self.network.buffers()))
 
     def __call__(self, x: Tensor) -> Any:
         if self.network.training or (torch.is_grad_enabled() and (
