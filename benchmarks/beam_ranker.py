@@ -14,10 +14,13 @@ those images).
 
 ``--label graspable`` fits and chooses on a stricter notion of right: the sentence is true, and one of the
 subjects it holds for is collision-free *and* has labelled grasps (an object partly out of view may have
-none), which is what a robot that goes on to grasp needs. Both shares are printed for every choice.
+none). ``--label grasped`` asks more, what a robot that goes on to grasp needs: the sentence is true, and
+K-GPN's top grasp on the true box of one of its subjects is right (as Table 1 scores it: any collision-free
+object's grasp), so that the ranker also learns which objects the robot's own grasps fail on. Every share is
+printed for every choice.
 
-    .venv/bin/python benchmarks/beam_ranker.py --data data/sim [--train-images 900] [--label right|graspable]
-        [--fit-data DIR] [--beams FILE.pt] [--write FILE]
+    .venv/bin/python benchmarks/beam_ranker.py --data data/sim [--train-images 900]
+        [--label right|graspable|grasped] [--fit-data DIR] [--beams FILE.pt] [--write FILE]
 """
 
 from __future__ import annotations
@@ -29,36 +32,73 @@ from pathlib import Path
 
 import torch
 
-from hitlgrasp.data.records import SceneRecords
+from hitlgrasp.data.grasp_dataset import GraspDataset, GraspSample
+from hitlgrasp.data.records import SceneRecord
 from hitlgrasp.evaluation.caption_eval import graspable_right, judge
+from hitlgrasp.evaluation.grasp_eval import make_query
+from hitlgrasp.evaluation.metrics import correctness
+from hitlgrasp.language.checker import DescriptionError, check_description
 from hitlgrasp.models.captioner.beam_ranker import all_features, best_index, fit
 from hitlgrasp.models.captioner.config import RANKER_SIZES, BeamRanker
 from hitlgrasp.models.captioner.region_check import choose, final_beams
 from hitlgrasp.models.region_detector.inputs import region_inputs
+from hitlgrasp.pipelines.features import SceneFeatures
 from hitlgrasp.pipelines.parts import Parts
+from hitlgrasp.pipelines.planner import Planner
 
 DECAYS = (1e-4, 1e-3, 1e-2)
-# each beam's features, the committed rule's pick, each beam right, each beam right with a graspable subject
-Image = tuple[list[list[float]], int, list[bool], list[bool]]
-RIGHT, GRASPABLE = 2, 3  # where an Image holds its beams' verdicts
-LABELS = {"right": RIGHT, "graspable": GRASPABLE}
+# each beam's features, the committed rule's pick, and whether each beam is right, right with a graspable
+# subject, right with a subject that K-GPN grasps right
+Image = tuple[list[list[float]], int, list[bool], list[bool], list[bool]]
+RIGHT, GRASPABLE, GRASPED = 2, 3, 4  # where an Image holds its beams' verdicts
+LABELS = {"right": RIGHT, "graspable": GRASPABLE, "grasped": GRASPED}
+
+
+def grasped_objects(planner: Planner, scene: SceneFeatures, record: SceneRecord, sample: GraspSample) -> set[int]:
+    """The collision-free objects with labelled grasps on whose true box K-GPN's top grasp is right, scored
+    as Table 1 scores it (a grasp of any collision-free object)."""
+    query = make_query(sample, "end2end", any_free=True)
+    if query is None:
+        return set()
+    boxes = {o.index: list(o.box) for o in record.scene.objects}
+    hits = set()
+    for index in record.free_objects_with_grasps():
+        grasps = planner.grasps(scene, boxes[index])
+        if grasps and correctness([grasps[0].grasp], query.truths, 1)[0]:
+            hits.add(index)
+    return hits
+
+
+def grasped_right(text: str, record: SceneRecord, grasped: set[int]) -> bool:
+    """Right, and about a subject (one it holds for) in ``grasped``."""
+    if not judge(text, record)[0]:
+        return False
+    try:
+        subjects = check_description(text, record.scene, record.lvmrd.graph).subject_indices
+    except DescriptionError:
+        return False
+    return any(s in grasped for s in subjects)
 
 
 def split_beams(parts: Parts, data: Path, split: str, limit: int | None) -> list[Image]:
-    explainer = parts.explainer()
+    planner, explainer = Planner(parts), parts.explainer()
     captioner, c, d = explainer.captioner, explainer.captioner.config, explainer.detector.config
-    records = SceneRecords(data, split)
+    k = parts.grasp_detector(True).config
+    dataset = GraspDataset(data, split, k.width, k.height)
     images = []
     with torch.inference_mode():
-        for i in range(min(limit or len(records), len(records))):
-            record = records[i]
-            regions = explainer.regions(record.load_image())
+        for i in range(min(limit or len(dataset), len(dataset))):
+            record = dataset.records[i]
+            scene = planner.features(record.load_image())
+            regions = scene.regions()
             beams, read = (x[0] for x in final_beams(captioner, [region_inputs(regions, d.width, d.height,
                                                                                c.class_features)], [regions]))
             rule = choose(beams, read, c.region_min_score, c.support_weight)
             picked = next(k for k, b in enumerate(beams) if b is rule)
+            grasped = grasped_objects(planner, scene, record, dataset[i])
             images.append((all_features(beams, read, c.region_min_score, d.width, d.height), picked,
-                           [judge(b.text, record)[0] for b in beams], [graspable_right(b.text, record) for b in beams]))
+                           [judge(b.text, record)[0] for b in beams], [graspable_right(b.text, record) for b in beams],
+                           [grasped_right(b.text, record, grasped) for b in beams]))
     return images
 
 
@@ -75,8 +115,7 @@ def fit_beams(parts: Parts, data: Path, fit_data: Path | None, limit: int) -> li
 
 
 def right_share(images: list[Image], ranker: BeamRanker | None, label: int = RIGHT) -> float:
-    """Percent of images whose chosen beam is right (``label`` RIGHT) or right with a graspable subject
-    (GRASPABLE)."""
+    """Percent of images whose chosen beam is right by ``label`` (RIGHT, GRASPABLE or GRASPED)."""
     def pick(features: list[list[float]], rule: int) -> int:
         return rule if ranker is None else best_index(ranker, features)
 
@@ -84,8 +123,7 @@ def right_share(images: list[Image], ranker: BeamRanker | None, label: int = RIG
 
 
 def shares(images: list[Image], ranker: BeamRanker | None) -> str:
-    return (f"{right_share(images, ranker, RIGHT):.1f}% right, "
-            f"{right_share(images, ranker, GRASPABLE):.1f}% graspable")
+    return ", ".join(f"{right_share(images, ranker, column):.1f}% {name}" for name, column in LABELS.items())
 
 
 def main() -> None:
@@ -113,9 +151,9 @@ def main() -> None:
         if args.beams is not None:
             torch.save((train, val), args.beams)
     x = torch.tensor([f for image in train for f in image[0]])
-    print(f"{len(train)} images to fit on, {len(val)} val images; some beam right on val: "
-          f"{100.0 * sum(any(image[RIGHT]) for image in val) / len(val):.1f}%, graspable "
-          f"{100.0 * sum(any(image[GRASPABLE]) for image in val) / len(val):.1f}%")
+    some = ", ".join(f"{100.0 * sum(any(image[column]) for image in val) / len(val):.1f}% {name}"
+                     for name, column in LABELS.items())
+    print(f"{len(train)} images to fit on, {len(val)} val images; some beam right on val: {some}")
     print(f"committed rule: val {shares(val, None)} (fitted images {shares(train, None)})")
     committed = parts.explainer().captioner.config.beam_ranker
     if committed is not None:
