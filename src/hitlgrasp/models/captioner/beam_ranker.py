@@ -4,11 +4,11 @@ The region check's rule says the most probable beam that the detected regions be
 named detections' scores. Some beam is right far more often than that beam is (docs/captioner.md), so a
 logistic regression, fitted on training images' beams to predict whether the sentence checker finds a beam
 right (the committed one: right, with a subject on whose true box K-GPN's top grasp is right,
-`benchmarks/beam_ranker.py --label grasped`), reads what the robot itself sees of each beam: its log-probability and rank, whether it is readable
-and borne out, its relation, how many region pairs bear it out, and the best pair's detection scores,
-relative position, overlap and sizes, how near the subject's box comes to the image's edge (an object
-partly out of view is one the robot may not be able to grasp), and the subject's class. The robot says the
-beam with the highest predicted chance.
+`benchmarks/beam_ranker.py --label grasped`), reads what the robot itself sees of each beam: its
+log-probability and rank, whether it is readable and borne out, its relation, how many region pairs bear it
+out, and the best pair's detection scores, relative position, overlap and sizes, how near the subject's box
+comes to the image's edge (an object partly out of view is one the robot may not be able to grasp), and the
+subject's class. The robot says the beam with the highest predicted chance.
 ``benchmarks/beam_ranker.py`` fits it and chooses its regularisation on val.
 """
 
