@@ -66,13 +66,12 @@ class HalfWeightLayer:
         self.heads = config.num_attention_heads
 
     def __call__(self, x: Tensor, src_key_padding_mask: Tensor | None = None) -> Tensor:
-        linear = half_linear
         n, t, d = x.shape
-        q, k, v = linear(x, self.qkv).view(n, t, 3, self.heads, d // self.heads).permute(2, 0, 3, 1, 4).unbind(0)
+        q, k, v = half_linear(x, self.qkv).view(n, t, 3, self.heads, d // self.heads).permute(2, 0, 3, 1, 4).unbind(0)
         mask = None if src_key_padding_mask is None else ~src_key_padding_mask[:, None, None, :]
         attended = F.scaled_dot_product_attention(q, k, v, attn_mask=mask).transpose(1, 2).reshape(n, t, d)
-        x = self.norm1(x + linear(attended, self.out))
-        return self.norm2(x + linear(F.gelu(linear(x, self.up)), self.down))
+        x = self.norm1(x + half_linear(attended, self.out))
+        return self.norm2(x + half_linear(F.gelu(half_linear(x, self.up)), self.down))
 
 
 class FusedBert:
