@@ -32,6 +32,13 @@ def supported(config) -> bool:
             and not getattr(config, "is_decoder", False))
 
 
+def stacked_qkv(bert_layer: nn.Module) -> tuple[Tensor, Tensor]:
+    """The layer's query, key and value projections as one weight and bias (a copy), as fused layers take them."""
+    heads = bert_layer.attention.self
+    return (torch.cat([heads.query.weight, heads.key.weight, heads.value.weight]),
+            torch.cat([heads.query.bias, heads.key.bias, heads.value.bias]))
+
+
 def fused_layer(bert_layer: nn.Module, config) -> nn.TransformerEncoderLayer:
     """One BERT layer as ``nn.TransformerEncoderLayer``, sharing its weights but the stacked query, key and
     value projection."""
@@ -39,10 +46,10 @@ def fused_layer(bert_layer: nn.Module, config) -> nn.TransformerEncoderLayer:
     layer = nn.TransformerEncoderLayer(config.hidden_size, config.num_attention_heads, config.intermediate_size,
                                        dropout=0.0, activation="gelu", layer_norm_eps=config.layer_norm_eps,
                                        batch_first=True, norm_first=False)
-    heads = attention.self
+    weight, bias = stacked_qkv(bert_layer)
     with torch.no_grad():
-        layer.self_attn.in_proj_weight.copy_(torch.cat([heads.query.weight, heads.key.weight, heads.value.weight]))
-        layer.self_attn.in_proj_bias.copy_(torch.cat([heads.query.bias, heads.key.bias, heads.value.bias]))
+        layer.self_attn.in_proj_weight.copy_(weight)
+        layer.self_attn.in_proj_bias.copy_(bias)
     layer.self_attn.in_proj_weight.requires_grad_(False)
     layer.self_attn.in_proj_bias.requires_grad_(False)
     for mine, theirs in ((layer.self_attn.out_proj, attention.output.dense), (layer.norm1, attention.output.LayerNorm),
@@ -57,9 +64,8 @@ class HalfWeightLayer:
     are BERT's own modules, shared). Called as ``nn.TransformerEncoderLayer`` is."""
 
     def __init__(self, bert_layer: nn.Module, config):
-        attention, heads = bert_layer.attention, bert_layer.attention.self
-        self.qkv = half_pack(torch.cat([heads.query.weight, heads.key.weight, heads.value.weight]),
-                             torch.cat([heads.query.bias, heads.key.bias, heads.value.bias]))
+        attention = bert_layer.attention
+        self.qkv = half_pack(*stacked_qkv(bert_layer))
         self.out, self.up, self.down = (half_pack(m.weight, m.bias) for m in (
             attention.output.dense, bert_layer.intermediate.dense, bert_layer.output.dense))
         self.norm1, self.norm2 = attention.output.LayerNorm, bert_layer.output.LayerNorm
