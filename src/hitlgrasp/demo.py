@@ -47,7 +47,7 @@ def run_scene(planner: Planner, record: SceneRecord, policy: AskPolicy, out: Pat
     person = SimulatedHuman(record, rate=1.0)
     own = planner.scene_text(scene, "bert")
     right = judge(own.explanation or "", record)[0]
-    click.echo(f"  robot says: '{own.explanation}' (sentence probability {own.explanation_score:.2f}; the labels "
+    click.echo(f"  robot says: '{own.explanation}' (sentence probability {own.explanation_score:.2g}; the labels "
                f"say it is {'right' if right else 'wrong'})")
     plan = planner.ask(scene, person, policy)
     if plan.asked:
