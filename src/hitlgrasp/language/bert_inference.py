@@ -90,6 +90,10 @@ class FusedBert:
         self.half_weights = half_weights_available() if half_weights is None else half_weights
         self._layers: tuple[tuple, list] | None = None
 
+    def use_half_weights(self, on: bool) -> None:
+        """Switch between :class:`HalfWeightLayer` and the fused fp32 layers; the layers are built anew."""
+        self.half_weights, self._layers = on, None
+
     def _state(self) -> tuple:
         return weights_state(self.bert.encoder.parameters())
 

@@ -63,7 +63,7 @@ class BertSentenceEncoder(nn.Module):
         """Whether inference multiplies by half-precision copies of BERT's matrices (bert_inference.py); on by
         default where PyTorch has the product. A benchmark turns it off to compare."""
         if self._fused is not None:
-            self._fused.half_weights, self._fused._layers = on, None
+            self._fused.use_half_weights(on)
 
     def whole_words(self) -> frozenset[str]:
         """The words its vocabulary holds whole (not as word pieces): what it knows how to spell."""

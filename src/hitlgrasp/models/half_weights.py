@@ -17,12 +17,9 @@ from torch import Tensor
 
 @cache
 def available() -> bool:
-    """Whether this PyTorch build has fbgemm's half-precision product (x86 CPUs; not ARM's)."""
-    try:
-        torch.ops.quantized.linear_prepack_fp16(torch.zeros(1, 1), None)
-    except (AttributeError, NotImplementedError, RuntimeError):
-        return False
-    return True
+    """Whether this PyTorch build has fbgemm's half-precision product (x86 CPUs; not ARM's): the product is
+    fbgemm's alone, so the build must list fbgemm among its quantized engines."""
+    return "fbgemm" in torch.backends.quantized.supported_engines
 
 
 def pack(weight: Tensor, bias: Tensor | None = None) -> Any:
