@@ -3,12 +3,13 @@ plan with the scene graph (the "graph" signal), and a person's correction re-pla
 features (ground the new sentence, grasp its box; target 30 ms).
 
     .venv/bin/python benchmarks/pipeline_speed.py --data data/sim [--threads 2] [--own-grounding-encoder]
-        [--own-grounding-box] [--no-grasp-flip] [--full-precision-bert] [--stages]
+        [--own-grounding-box] [--no-grasp-flip] [--full-precision-bert] [--full-precision-captioner] [--stages]
 
 By default the grounding model reads the region detector's pyramid, as the pipelines do; with
 --own-grounding-encoder it runs its own copy of that encoder; with --no-grasp-flip K-GPN reads the image
 alone, not also its mirror image (its checkpoint's test-time flip, which the pipelines follow); with
---full-precision-bert BERT multiplies by its own single-precision matrices, not half-precision copies. With
+--full-precision-bert BERT multiplies by its own single-precision matrices, not half-precision copies, and
+with --full-precision-captioner the captioner's beam search does. With
 --stages each scene runs a second time, step by step, to say where the time goes (the steps are the ones
 ``Planner.scene_text`` and ``Planner.replan`` take, in their order).
 """
@@ -76,6 +77,8 @@ def main() -> None:
                         help="the grounding model's own box, not chosen among the detector's regions")
     parser.add_argument("--no-grasp-flip", action="store_true", help="K-GPN without its test-time flip")
     parser.add_argument("--full-precision-bert", action="store_true", help="BERT without half-precision weights")
+    parser.add_argument("--full-precision-captioner", action="store_true",
+                        help="beam search without half-precision weights")
     parser.add_argument("--stages", action="store_true", help="also time each step of the scene and re-plan")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
@@ -85,6 +88,8 @@ def main() -> None:
     grounding_model = planner.parts.grounder("bert").model
     if args.full_precision_bert:
         grounding_model.text_encoder.use_half_weights(False)
+    if args.full_precision_captioner:
+        planner.parts.explainer().captioner.use_half_weights(False)
     scene_times, graph_times, replan_times = [], [], []
     stages: dict[str, list[float]] = defaultdict(list)
     with StealMeter() as steal:

@@ -16,6 +16,7 @@ from hitlgrasp.models.captioner.config import CaptionerConfig
 from hitlgrasp.models.captioner.model import Captioner, caption_vocabulary, pad_regions
 from hitlgrasp.models.captioner.reward import CorpusCiderD, subject_is_free, weighted_rewards
 from hitlgrasp.models.captioner.samples import caption_samples, grasp_targets
+from hitlgrasp.models.half_weights import available as half_weights_available
 from hitlgrasp.models.region_detector.cache import load_detector
 from tiny import SAMPLE_SIM, cli_train
 
@@ -63,6 +64,7 @@ def test_geometry_attention_ignores_padding_and_reads_how_the_boxes_lie():
 
 def test_decoding_with_projected_memory_and_step_by_step_gives_the_same_logits():
     model = tiny_captioner().eval()
+    model.use_half_weights(False)
     regions, padding = pad_regions([torch.randn(4, 12), torch.randn(2, 12)])
     encoded = model.encode(regions, padding)
     tokens = torch.tensor([[2, 5, 6], [2, 7, 0]])
@@ -76,6 +78,36 @@ def test_decoding_with_projected_memory_and_step_by_step_gives_the_same_logits()
             steps.append(logits)
     assert torch.allclose(plain, fast, atol=1e-5)
     assert torch.allclose(plain[0], torch.stack(steps, 1)[0], atol=1e-5)  # row 1 pads its last word
+
+
+def _steps(model: Captioner, tokens: torch.Tensor, regions: torch.Tensor, padding: torch.Tensor) -> torch.Tensor:
+    """(B, T, vocabulary) logits of ``tokens`` decoded step by step as beam search decodes them."""
+    encoded = model.encode(regions, padding)
+    memory, half = model.project_memory(encoded), model.half_decoder()
+    caches, steps = [None] * len(model.decoder), []
+    for position in range(tokens.shape[1]):
+        logits, caches = model.step_logits(tokens[:, position], position, caches, encoded, padding, memory, half)
+        steps.append(logits)
+    return torch.stack(steps, 1)
+
+
+@pytest.mark.skipif(not half_weights_available(), reason="no fbgemm half-precision product here")
+def test_half_precision_steps_give_the_full_precision_logits_up_to_rounding_and_follow_new_weights():
+    model = tiny_captioner(layers=3).eval()
+    regions, padding = pad_regions([torch.randn(4, 12), torch.randn(2, 12)])
+    tokens = torch.tensor([[2, 5, 6, 7], [2, 7, 8, 5]])
+    with torch.no_grad():
+        model.use_half_weights(False)
+        assert model.half_decoder() is None
+        full = _steps(model, tokens, regions, padding)
+        model.use_half_weights(True)
+        half = _steps(model, tokens, regions, padding)
+        assert model.half_decoder() is model.half_decoder()  # packed once while the weights stay
+        assert (half - full).abs().max() <= 2e-3 * full.abs().max()
+        model.out.bias.add_(1.0)  # a changed weight is packed again
+        assert torch.allclose(_steps(model, tokens, regions, padding), half + 1.0, atol=2e-3 * full.abs().max())
+        model.train()
+        assert model.half_decoder() is None  # training decodes with the weights themselves
 
 
 def test_learns_one_sentence_and_beam_search_says_it_with_a_high_probability():

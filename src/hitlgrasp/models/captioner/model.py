@@ -19,6 +19,9 @@ from torch import Tensor, nn
 from hitlgrasp.language.words import PAD, UNKNOWN, words
 from hitlgrasp.models.box_geometry import PAIR_GEOMETRY, relative_geometry
 from hitlgrasp.models.captioner.config import CaptionerConfig
+from hitlgrasp.models.captioner.half_decoding import HalfWeightDecoder
+from hitlgrasp.models.fast_inference import weights_state
+from hitlgrasp.models.half_weights import available as half_weights_available
 from hitlgrasp.models.region_detector.inputs import box_columns
 
 BOS, EOS = "<bos>", "<eos>"
@@ -231,6 +234,23 @@ class Captioner(nn.Module):
         self.register_buffer("position", positions(c.max_words + 2, c.d_model), persistent=False)
         self.decoder = nn.ModuleList(MeshedDecoderLayer(c) for _ in range(c.layers))
         self.out = nn.Linear(c.d_model, len(c.vocabulary))
+        self.half_weights = half_weights_available()  # beam search steps with packed half-precision matrices
+        self._half: tuple[tuple, HalfWeightDecoder] | None = None
+
+    def use_half_weights(self, on: bool) -> None:
+        """Whether beam search multiplies by packed half-precision copies of the decoder's matrices (the
+        default where fbgemm has the product; half_decoding.py) or by the weights themselves."""
+        self.half_weights, self._half = on, None
+
+    def half_decoder(self) -> HalfWeightDecoder | None:
+        """The half-precision decoder for a beam search, packed again when a weight has changed; None when
+        it is off or the model is training."""
+        if not self.half_weights or self.training:
+            return None
+        state = weights_state((*self.decoder.parameters(), *self.out.parameters()))
+        if self._half is None or self._half[0] != state:
+            self._half = (state, HalfWeightDecoder(self))
+        return self._half[1]
 
     # ---- encoding ---------------------------------------------------------------------------------------
     def encode(self, regions: Tensor, padding: Tensor) -> list[Tensor]:
@@ -273,11 +293,14 @@ class Captioner(nn.Module):
         return [layer.project_memory(encoded) for layer in self.decoder]
 
     def step_logits(self, words: Tensor, position: int, caches: list[tuple[Tensor, Tensor] | None],
-                    encoded: list[Tensor], region_padding: Tensor, memory: list[ProjectedMemory]
-                    ) -> tuple[Tensor, list[tuple[Tensor, Tensor]]]:
+                    encoded: list[Tensor], region_padding: Tensor, memory: list[ProjectedMemory],
+                    half: HalfWeightDecoder | None = None) -> tuple[Tensor, list[tuple[Tensor, Tensor]]]:
         """Incremental decoding: (B, vocabulary) next-word logits after the (B,) ``words`` at ``position``,
-        given each decoder layer's self-attention cache of the earlier positions; and the grown caches."""
+        given each decoder layer's self-attention cache of the earlier positions; and the grown caches.
+        ``half``: :meth:`half_decoder`, to step with its matrices."""
         y = self.embed(words[:, None]) * math.sqrt(self.config.d_model) + self.position[position]
+        if half is not None:
+            return half.step_logits(y, caches, region_padding, memory)
         grown = []
         for layer, cache, projected in zip(self.decoder, caches, memory):
             y, cache = layer.step(y, cache, encoded, region_padding, projected)
@@ -343,17 +366,20 @@ class Captioner(nn.Module):
         (B, vocabulary), when given, is False for the words an image's sentences may not use."""
         k = beam_size or self.config.beam_size
         b, vocab = len(region_padding), len(self.config.vocabulary)
+        # the regions are projected once per image, then each image's k beams read the same keys and values
+        memory = [m._replace(keys=m.keys.repeat_interleave(k, 0), values=m.values.repeat_interleave(k, 0))
+                  for m in self.project_memory(encoded)]
         encoded = [e.repeat_interleave(k, 0) for e in encoded]
         padding = region_padding.repeat_interleave(k, 0)
         banned = None if allowed is None else ~allowed.repeat_interleave(k, 0)
-        memory = self.project_memory(encoded)
+        half = self.half_decoder()
         caches: list = [None] * len(self.decoder)
         tokens = torch.full((b * k, 1), BOS_ID, dtype=torch.long)
         scores = torch.full((b, k), float("-inf"))
         scores[:, 0] = 0.0  # the k beams start identical: keep one
         done = torch.zeros(b * k, dtype=torch.bool)
         for position in range(self.config.max_words + 1):
-            logits, caches = self.step_logits(tokens[:, -1], position, caches, encoded, padding, memory)
+            logits, caches = self.step_logits(tokens[:, -1], position, caches, encoded, padding, memory, half)
             step = F.log_softmax(logits, -1)
             step[:, PAD_ID] = step[:, BOS_ID] = float("-inf")
             if banned is not None:

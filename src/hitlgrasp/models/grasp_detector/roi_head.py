@@ -6,12 +6,13 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 from torchvision.models.detection._utils import BoxCoder, Matcher
-from torchvision.ops import box_iou, roi_align
+from torchvision.ops import box_iou
 
 from hitlgrasp.data.transforms import flip_boxes
 from hitlgrasp.models.grasp_detector.config import GraspDetectorConfig
 from hitlgrasp.models.grasp_detector.kgpn import positives_inside_k
 from hitlgrasp.models.grasp_detector.object_context import ObjectContext
+from hitlgrasp.models.threaded_roi_align import roi_align
 from hitlgrasp.structures.grasp import NUM_ANGLE_CLASSES, angle_class, angle_from_class
 from hitlgrasp.structures.scene import CLASSES
 

@@ -12,10 +12,11 @@ from __future__ import annotations
 
 import torch
 from torch import Tensor, nn
-from torchvision.ops import box_iou, roi_align
+from torchvision.ops import box_iou
 
 from hitlgrasp.models.fast_inference import FastInference
 from hitlgrasp.models.region_detector.config import CropClassifierConfig
+from hitlgrasp.models.threaded_roi_align import roi_align
 from hitlgrasp.structures.scene import CLASSES
 
 REFERENCE_SIZE = 50.0  # pixels; the size features are log(width / this), log(height / this)

@@ -15,7 +15,7 @@ from torch import Tensor, nn
 from torchvision.models.detection import FasterRCNN
 from torchvision.models.detection.anchor_utils import AnchorGenerator
 from torchvision.models.detection.faster_rcnn import FastRCNNPredictor, TwoMLPHead
-from torchvision.ops import MultiScaleRoIAlign, batched_nms
+from torchvision.ops import batched_nms
 
 from hitlgrasp.models.darknet import build_visual
 from hitlgrasp.models.dense_classes import dense_class_heads, dense_class_loss
@@ -23,6 +23,7 @@ from hitlgrasp.models.fast_inference import FastInference
 from hitlgrasp.models.region_detector.box_voting import VotingRoIHeads
 from hitlgrasp.models.region_detector.config import RegionDetectorConfig
 from hitlgrasp.models.region_detector.crop_classifier import CropClassifier, training_boxes
+from hitlgrasp.models.threaded_roi_align import ThreadedMultiScaleRoIAlign
 from hitlgrasp.structures.scene import CLASSES
 
 IMAGE_MEAN = (0.485, 0.456, 0.406)
@@ -69,7 +70,7 @@ class RegionDetector(nn.Module):
         backbone = PyramidBackbone(config)
         anchors = AnchorGenerator(sizes=config.anchor_sizes,
                                   aspect_ratios=(tuple(config.aspect_ratios),) * len(config.anchor_sizes))
-        pool = MultiScaleRoIAlign(featmap_names=list(LEVELS), output_size=7, sampling_ratio=2)
+        pool = ThreadedMultiScaleRoIAlign(featmap_names=list(LEVELS), output_size=7, sampling_ratio=2)
         head = TwoMLPHead(config.pyramid * 7 * 7, config.feature_dim)
         self.detector = FasterRCNN(
             backbone, num_classes=None, min_size=min(config.width, config.height),
