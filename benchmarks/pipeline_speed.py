@@ -3,13 +3,15 @@ plan with the scene graph (the "graph" signal), and a person's correction re-pla
 features (ground the new sentence, grasp its box; target 30 ms).
 
     .venv/bin/python benchmarks/pipeline_speed.py --data data/sim [--threads 2] [--own-grounding-encoder]
-        [--own-grounding-box] [--no-grasp-flip] [--full-precision-bert] [--full-precision-captioner] [--stages]
+        [--own-grounding-box] [--no-grasp-flip] [--full-precision-bert] [--full-precision-captioner]
+        [--one-thread-roi-align] [--stages]
 
 By default the grounding model reads the region detector's pyramid, as the pipelines do; with
 --own-grounding-encoder it runs its own copy of that encoder; with --no-grasp-flip K-GPN reads the image
 alone, not also its mirror image (its checkpoint's test-time flip, which the pipelines follow); with
 --full-precision-bert BERT multiplies by its own single-precision matrices, not half-precision copies, and
-with --full-precision-captioner the captioner's beam search does. With
+with --full-precision-captioner the captioner's beam search does; with --one-thread-roi-align RoIAlign pools
+its boxes in torchvision's one call, not spread over the threads (models/threaded_roi_align.py). With
 --stages each scene runs a second time, step by step, to say where the time goes (the steps are the ones
 ``Planner.scene_text`` and ``Planner.replan`` take, in their order).
 """
@@ -27,6 +29,7 @@ from typing import Any
 import torch
 
 from hitlgrasp.data.records import SceneRecords
+from hitlgrasp.models import threaded_roi_align
 from hitlgrasp.pipelines.features import SceneFeatures
 from hitlgrasp.pipelines.parts import Parts
 from hitlgrasp.pipelines.planner import Planner
@@ -79,6 +82,7 @@ def main() -> None:
     parser.add_argument("--full-precision-bert", action="store_true", help="BERT without half-precision weights")
     parser.add_argument("--full-precision-captioner", action="store_true",
                         help="beam search without half-precision weights")
+    parser.add_argument("--one-thread-roi-align", action="store_true", help="RoIAlign in one call")
     parser.add_argument("--stages", action="store_true", help="also time each step of the scene and re-plan")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
@@ -90,6 +94,7 @@ def main() -> None:
         grounding_model.text_encoder.use_half_weights(False)
     if args.full_precision_captioner:
         planner.parts.explainer().captioner.use_half_weights(False)
+    threaded_roi_align.use_threads(not args.one_thread_roi_align)
     scene_times, graph_times, replan_times = [], [], []
     stages: dict[str, list[float]] = defaultdict(list)
     with StealMeter() as steal:

@@ -5,6 +5,7 @@ import torch
 from torchvision.ops import MultiScaleRoIAlign
 from torchvision.ops import roi_align as torchvision_roi_align
 
+from hitlgrasp.models import threaded_roi_align
 from hitlgrasp.models.threaded_roi_align import ThreadedMultiScaleRoIAlign, as_rois, roi_align
 
 
@@ -26,7 +27,13 @@ def test_boxes_spread_over_threads_pool_as_one_call_does(two_threads):
     boxes = [_boxes(37, 90.0, 0), _boxes(5, 90.0, 1)]
     expected = torchvision_roi_align(features, boxes, (5, 5), 0.25, 2, True)
     with torch.inference_mode():
+        assert threaded_roi_align._threads_for(features, 42) == 2
         threaded = roi_align(features, boxes, (5, 5), 0.25, 2, True)
+        threaded_roi_align.use_threads(False)
+        try:
+            assert threaded_roi_align._threads_for(features, 42) == 1
+        finally:
+            threaded_roi_align.use_threads(True)
     assert torch.equal(threaded, expected)
     assert torch.equal(roi_align(features, as_rois(boxes), (5, 5), 0.25, 2, True), expected)
 

@@ -113,20 +113,26 @@ def checked_split(dataset_class: type, root: Path, split: str | None, width: int
     return dataset
 
 
-def checked_extra_roots(dataset_class: type, roots: Sequence[str], trained_root: Path, width: int, height: int,
-                        **options: Any) -> list[Any]:
-    """Every image of each extra root (``train.extra_roots``), with its mirror, each checked as ``checked_split``
-    does; ConfigError for one that is not a directory or is the root trained on itself (its val and test images
-    must stay unseen)."""
-    sets = []
+def extra_root_paths(roots: Sequence[str], trained_root: Path) -> list[Path]:
+    """``train.extra_roots`` as paths; ConfigError for one that is not a directory or is the root trained on
+    itself (its val and test images must stay unseen)."""
+    paths = []
     for root in map(Path, roots):
         if not root.is_dir():
             raise ConfigError(f"train.extra_roots: {root} is not a directory")
         if root.resolve() == trained_root.resolve():
             raise ConfigError(f"train.extra_roots: {root} is the root trained on; its val and test images "
                              "must stay unseen")
-        sets.append(checked_split(dataset_class, root, None, width, height, flip=True, **options))
-    return sets
+        paths.append(root)
+    return paths
+
+
+def checked_extra_roots(dataset_class: type, roots: Sequence[str], trained_root: Path, width: int, height: int,
+                        **options: Any) -> list[Any]:
+    """Every image of each extra root (:func:`extra_root_paths`), with its mirror, each checked as
+    ``checked_split`` does."""
+    return [checked_split(dataset_class, root, None, width, height, flip=True, **options)
+            for root in extra_root_paths(roots, trained_root)]
 
 
 def checked_train_and_val(dataset_class: type, root: Path, width: int, height: int, **train_options: Any

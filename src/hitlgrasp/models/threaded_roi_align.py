@@ -19,6 +19,13 @@ from torchvision.ops import MultiScaleRoIAlign
 from torchvision.ops import roi_align as torchvision_roi_align
 
 MIN_BOXES_PER_THREAD = 8  # below this a thread costs more to wake than it saves
+_enabled = True
+
+
+def use_threads(on: bool) -> None:
+    """Spread the boxes over the threads (the default) or pool them with torchvision's one call (to compare)."""
+    global _enabled
+    _enabled = on
 
 
 @cache
@@ -28,7 +35,7 @@ def _workers(count: int) -> ThreadPoolExecutor:
 
 def _threads_for(features: Tensor, boxes: int) -> int:
     """How many threads to pool ``boxes`` boxes of ``features`` with (1: torchvision's call as it is)."""
-    if features.device.type != "cpu" or (torch.is_grad_enabled() and features.requires_grad):
+    if not _enabled or features.device.type != "cpu" or (torch.is_grad_enabled() and features.requires_grad):
         return 1
     return max(1, min(torch.get_num_threads(), boxes // MIN_BOXES_PER_THREAD))
 

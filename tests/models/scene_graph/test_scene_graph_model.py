@@ -1,4 +1,5 @@
 import json
+import shutil
 from pathlib import Path
 
 import pytest
@@ -6,11 +7,13 @@ import torch
 from click.testing import CliRunner
 
 from hitlgrasp.cli import main
+from hitlgrasp.config import ConfigError
 from hitlgrasp.data.records import SceneRecords
 from hitlgrasp.evaluation.scene_graph_eval import ImageGraph, chosen_is_free, scene_graph_metrics, triple_recall
 from hitlgrasp.models.region_detector.model import Regions
-from hitlgrasp.models.scene_graph.config import PREDICATES, SceneGraphConfig
+from hitlgrasp.models.scene_graph.config import PREDICATES, SceneGraphConfig, SceneGraphRunConfig
 from hitlgrasp.models.scene_graph.model import SceneGraphModel, all_pairs
+from hitlgrasp.models.scene_graph.registration import training
 from hitlgrasp.models.scene_graph.samples import graph_sample, object_boxes
 from hitlgrasp.structures.scene import CLASSES
 from tiny import SAMPLE_SIM, cli_train
@@ -84,3 +87,20 @@ def test_train_and_eval_scenegraph_from_the_command_line(tmp_path: Path):
     assert result.exit_code == 0, result.output
     metrics = json.loads(out.read_text())
     assert 0 <= metrics["node_accuracy"] <= 100 and "predicate_recall@20" in metrics
+
+
+def _with_extra_roots(*roots: Path) -> SceneGraphRunConfig:
+    config = SceneGraphRunConfig()
+    return config.model_copy(update={"train": config.train.model_copy(update={"extra_roots": tuple(map(str, roots))})})
+
+
+def test_extra_roots_add_every_image_of_another_root_and_never_the_root_trained_on(tmp_path: Path):
+    extra = tmp_path / "extra"
+    shutil.copytree(SAMPLE_SIM, extra)
+    _, plain = training(SceneGraphRunConfig(), SAMPLE_SIM)
+    _, more = training(_with_extra_roots(extra), SAMPLE_SIM)
+    assert len(more) == len(plain) + len(SceneRecords(extra, None)) > len(plain)
+    with pytest.raises(ConfigError, match="the root trained on"):
+        training(_with_extra_roots(SAMPLE_SIM), SAMPLE_SIM)
+    with pytest.raises(ConfigError, match="not a directory"):
+        training(_with_extra_roots(tmp_path / "missing"), SAMPLE_SIM)

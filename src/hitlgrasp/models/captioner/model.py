@@ -239,8 +239,9 @@ class Captioner(nn.Module):
 
     def use_half_weights(self, on: bool) -> None:
         """Whether beam search multiplies by packed half-precision copies of the decoder's matrices (the
-        default where fbgemm has the product; half_decoding.py) or by the weights themselves."""
-        self.half_weights, self._half = on, None
+        default where fbgemm has the product; half_decoding.py) or by the weights themselves. A packed copy is
+        kept for when it is switched on again: it is packed anew only when a weight has changed."""
+        self.half_weights = on
 
     def half_decoder(self) -> HalfWeightDecoder | None:
         """The half-precision decoder for a beam search, packed again when a weight has changed; None when

@@ -33,6 +33,7 @@ class SceneGraphConfig(Section):
 class SceneGraphTrainSettings(TrainSettings):
     validation_images: Count | None = 200
     graspable_weight: Annotated[float, Field(ge=0)] = 1.0  # of the RGCN's loss against the predicates'
+    extra_roots: tuple[str, ...] = ()  # more generated roots, every image of each trained on too
 
 
 class SceneGraphEvalSettings(Section):

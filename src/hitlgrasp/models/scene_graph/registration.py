@@ -17,17 +17,24 @@ def build_model(config: SceneGraphRunConfig) -> Any:
 
 
 def training(config: SceneGraphRunConfig, data: Path) -> tuple[Any, Any]:
-    """The task (validating on val) and the train split, its regions detected once (cached)."""
+    """The task (validating on val) and the train split with every image of ``train.extra_roots``, their regions
+    detected once (cached)."""
+    from hitlgrasp.data.records import SceneRecords, extra_root_paths
     from hitlgrasp.models.region_detector.cache import detector_for_training
     from hitlgrasp.models.region_detector.inputs import input_size
     from hitlgrasp.models.scene_graph.samples import graph_samples
     from hitlgrasp.models.scene_graph.training import SceneGraphTask
 
     m = config.model
+    extra = extra_root_paths(config.train.extra_roots, data)
+    for root in extra:  # every file read now, so that a broken one stops training before its first step
+        SceneRecords(root, None).check()
     detector, sha = detector_for_training(data, m.detector, m.detector_sha256)
     model = m.model_copy(update={"detector_sha256": sha,
                                  "input_dim": input_size(detector.config.feature_dim, class_features=True)})
     train_set = graph_samples(data, "train", detector, sha, model)
+    for root in extra:
+        train_set += graph_samples(root, None, detector, sha, model)
     val_set = graph_samples(data, "val", detector, sha, model, config.train.validation_images)
     return SceneGraphTask(config.model_copy(update={"model": model}), val_set), train_set
 
