@@ -108,6 +108,8 @@ def test_half_precision_steps_give_the_full_precision_logits_up_to_rounding_and_
         assert torch.allclose(_steps(model, tokens, regions, padding), half + 1.0, atol=2e-3 * full.abs().max())
         model.train()
         assert model.half_decoder() is None  # training decodes with the weights themselves
+        model.eval().double()
+        assert model.half_decoder() is None  # fbgemm multiplies 32-bit floats only
 
 
 def test_learns_one_sentence_and_beam_search_says_it_with_a_high_probability():

@@ -245,8 +245,10 @@ class Captioner(nn.Module):
 
     def half_decoder(self) -> HalfWeightDecoder | None:
         """The half-precision decoder for a beam search, packed again when a weight has changed; None when
-        it is off or the model is training."""
-        if not self.half_weights or self.training:
+        it is off, the model is training, or its weights are not 32-bit floats on the CPU (fbgemm's product
+        is a CPU one)."""
+        weight = self.out.weight
+        if not self.half_weights or self.training or weight.device.type != "cpu" or weight.dtype != torch.float32:
             return None
         state = weights_state((*self.decoder.parameters(), *self.out.parameters()))
         if self._half is None or self._half[0] != state:
