@@ -1,6 +1,10 @@
+import copy
+
 import pytest
 import torch
+from torch import nn
 
+from hitlgrasp.language.bert_inference import FusedBert
 from hitlgrasp.language.text_encoders import BertSentenceEncoder
 from hitlgrasp.models.half_weights import available as half_weights_available
 
@@ -65,3 +69,8 @@ def test_a_changed_weight_is_used_by_the_inference_layers(encoder, half_weights)
     finally:
         with torch.no_grad():
             query.copy_(saved)
+
+
+def test_half_weights_only_for_32_bit_weights_on_the_cpu(encoder):
+    bert = copy.deepcopy(encoder.bert).double()  # fbgemm's product takes 32-bit floats: the fused layers instead
+    assert all(isinstance(layer, nn.TransformerEncoderLayer) for layer in FusedBert(bert, half_weights=True).layers())

@@ -100,7 +100,9 @@ class FusedBert:
     def layers(self) -> list:
         state = self._state()
         if self._layers is None or self._layers[0] != state:
-            make = HalfWeightLayer if self.half_weights else fused_layer
+            weight = next(self.bert.encoder.parameters())  # fbgemm's product takes 32-bit floats on the CPU
+            half = self.half_weights and weight.device.type == "cpu" and weight.dtype == torch.float32
+            make = HalfWeightLayer if half else fused_layer
             self._layers = (state, [make(layer, self.bert.config) for layer in self.bert.encoder.layer])
         return self._layers[1]
 
