@@ -4,8 +4,8 @@ Each step multiplies a handful of rows (the image's beams) by every decoder matr
 reading the weights, as BERT's layers on one sentence are (``models/half_weights.py``): fbgemm's packed
 half-precision copies halve the bytes and skip MKL's re-layout on every call. The cross-attention's output
 projection and each encoder layer's gate on it are folded into one matrix per encoder layer (the gate reads a
-linear function of the same attended values), so a layer makes seven products instead of nine. Logits move by
-the weights' rounding, about 1e-3 of their size; the layer norms are the model's own modules.
+linear function of the same attended values), so that each product is one packed call. Logits move by the
+weights' rounding, about 1e-3 of their size; the layer norms are the model's own modules.
 """
 
 from __future__ import annotations
@@ -66,7 +66,7 @@ class HalfWeightDecoderLayer:
 
 class HalfWeightDecoder:
     """Every decoder layer's :class:`HalfWeightDecoderLayer` and the output projection, packed from ``model``
-    (a copy: :meth:`Captioner.step_logits` packs again when a weight changes)."""
+    (a copy: :meth:`Captioner.half_decoder` packs again when a weight changes)."""
 
     def __init__(self, model: Any):
         with torch.no_grad():
