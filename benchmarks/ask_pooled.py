@@ -1,12 +1,13 @@
 """The asking robot's operating point chosen on the scenes of several Table 1 runs pooled.
 
-    .venv/bin/python benchmarks/ask_pooled.py RUN/table1.json [RUN2/table1.json ...] [--write FILE]
+    .venv/bin/python benchmarks/ask_pooled.py RUN/table1.json [RUN2/table1.json ...] [--steps 100] [--write FILE]
 
 On val's 461 scenes the point "within 1 point of R@1 with full intervention, asking least" moves by several
 points of the share asked from one set of scenes to another (docs/table1.md, twenty-sixth session). Each run's
 ``scenes_detail`` holds every scene's signals and whether SceneText-BERT succeeds without and with the person;
 this pools them (runs of one stack on different scenes: val and a fresh seed's root) and chooses as
-``hitlgrasp experiment table1 --split val`` does. ``--write`` writes the choice in ``configs/ask.json``'s form.
+``hitlgrasp experiment table1 --split val`` does, on a finer curve (the share asked in steps of 1%, not 5%: the
+pooled scenes are many). ``--write`` writes the choice in ``configs/ask.json``'s form.
 """
 
 from __future__ import annotations
@@ -29,12 +30,17 @@ def signal_of(scene: dict, name: str) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("runs", type=Path, nargs="+", help="table1.json files")
+    parser.add_argument("--steps", type=int, default=100, help="points of the curve (100: 1%% steps)")
     parser.add_argument("--write", type=Path, help="write the chosen policy here (configs/ask.json's form)")
     args = parser.parse_args()
-    scenes = [s for run in args.runs for s in json.loads(run.read_text())["scenes_detail"]]
+    runs = [json.loads(run.read_text()) for run in args.runs]
+    graphs = {tuple(run["ask_policy"].get("graphs", ())) for run in runs}
+    if len(graphs) > 1:
+        raise SystemExit(f"the runs' graph signals read different scene graphs ({sorted(graphs)}): pool one stack's")
+    scenes = [s for run in runs for s in run["scenes_detail"]]
     own, fixed = [s["R@1_own"] for s in scenes], [s["R@1_corrected"] for s in scenes]
     full = 100.0 * sum(fixed) / len(fixed)
-    points = {name: operating_point(curve_of([signal_of(s, name) for s in scenes], own, fixed), full)
+    points = {name: operating_point(curve_of([signal_of(s, name) for s in scenes], own, fixed, args.steps), full)
               for name in SIGNALS}
     print(f"{len(scenes)} scenes; SceneText-BERT R@1 {100.0 * sum(own) / len(own):.2f}, with every wrong "
           f"explanation corrected {full:.2f}")
@@ -46,7 +52,8 @@ def main() -> None:
     print(f"chosen: {policy.signal} below {policy.threshold:.4f}, asking {point['asked_percent']:.1f}%")
     if args.write:
         args.write.write_text(json.dumps({
-            "signal": policy.signal, "threshold": policy.threshold, "chosen_on": [str(r) for r in args.runs],
+            "signal": policy.signal, "threshold": policy.threshold, "graphs": list(graphs.pop()),
+            "chosen_on": [str(r) for r in args.runs],
             "asked_percent": point["asked_percent"], "R@1": point["R@1"], "full_intervention_R@1": full}, indent=1))
 
 

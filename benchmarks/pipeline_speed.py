@@ -28,6 +28,7 @@ from typing import Any
 
 import torch
 
+from hitlgrasp.commands.experiment import default_ask_policy
 from hitlgrasp.data.records import SceneRecords
 from hitlgrasp.models import threaded_roi_align
 from hitlgrasp.pipelines.features import SceneFeatures
@@ -95,6 +96,7 @@ def main() -> None:
     if args.full_precision_captioner:
         planner.parts.explainer().captioner.use_half_weights(False)
     threaded_roi_align.use_threads(not args.one_thread_roi_align)
+    graphs = planner.asking_graphs(default_ask_policy())  # the asking robot's scene graphs, as committed
     scene_times, graph_times, replan_times = [], [], []
     stages: dict[str, list[float]] = defaultdict(list)
     with StealMeter() as steal:
@@ -108,7 +110,7 @@ def main() -> None:
             scene = planner.features(image)
             own = planner.scene_text(scene, "bert")
             start = time.perf_counter()
-            planner.graph_score(scene, own.box)
+            planner.graph_score(scene, own.box, graphs)
             graph_times.append(time.perf_counter() - start)
             correction = SimulatedHuman(record).correction()
             text = None if correction is None else correction.text

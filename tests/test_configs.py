@@ -33,3 +33,14 @@ def test_pilot_overrides_in_the_docs_apply():
     config = load_run_config(GraspRunConfig, CONFIGS / "grasp_kgpn.json", pilot)
     assert config.model.channels == (24, 48, 96) and config.model.object_context == 0
     assert not config.eval.flip_test and config.train.epochs == 1
+
+
+def test_the_committed_asking_point_names_scene_graph_files_that_load():
+    from hitlgrasp.commands.experiment import ASK_CONFIG, default_ask_policy
+    from hitlgrasp.paths import WEIGHTS
+    from hitlgrasp.registry import load
+
+    policy = default_ask_policy()
+    assert ASK_CONFIG.exists() and policy.threshold > 0  # read from the file, not the never-asking fallback
+    for name in policy.graphs:
+        assert load(WEIGHTS / name).spec.name == "scenegraph"

@@ -6,6 +6,7 @@ from pathlib import Path
 from click.testing import CliRunner
 
 from hitlgrasp.cli import main
+from hitlgrasp.commands.experiment import default_ask_policy
 from hitlgrasp.experiments.table1 import ROWS, SceneOutcome, ask_curve, curve_of, operating_point
 from hitlgrasp.models.grasp_detector.model import GraspPrediction
 from hitlgrasp.pipelines.ask import SIGNALS
@@ -27,6 +28,7 @@ def test_table1_writes_every_row_and_refuses_to_overwrite(tmp_path: Path, monkey
     assert (out / "table1.md").read_text().count("| SceneText") == 8
     ask = json.loads((out / "ask.json").read_text())
     assert {"signal", "threshold"} <= set(ask) and set(table["ask_operating_points"]) == set(SIGNALS)
+    assert ask["graphs"] == table["ask_policy"]["graphs"] == list(default_ask_policy().graphs)
     again = CliRunner().invoke(main, args)
     assert again.exit_code == 1 and "--force" in again.output
 

@@ -119,6 +119,25 @@ def test_the_graph_signal_reads_the_scene_graphs_graspability_of_the_chosen_obje
     assert both.confidence == pytest.approx(own.top_grasp_score * planner.graph_score(scene, own.box))
 
 
+def test_the_asking_robot_averages_the_graspability_of_its_scene_graphs(planner):
+    from hitlgrasp.paths import WEIGHTS
+
+    record = SceneRecords(SAMPLE_SIM, "test")[0]
+    scene = planner.features(record.load_image())
+    own = planner.scene_text(scene, "bert")
+    policy = AskPolicy("graph", 1.01, ("scene_graph", "scene_graph_ask"))
+    stems = planner.asking_graphs(policy)
+    assert stems == (WEIGHTS / "scene_graph", WEIGHTS / "scene_graph_ask")
+    each = [planner.graph_score(scene, own.box, (stem,)) for stem in stems]
+    asked = planner.ask(scene, lambda e: None, policy)
+    assert asked.asked and asked.confidence == pytest.approx(sum(each) / 2)
+    assert planner.graph_score(scene, own.box, (stems[0],)) == planner.graph_score(scene, own.box)  # one file, once
+    assert sum(key[0] == "graph-nodes" for key in scene._cache) == 2
+    assert planner.asking_graphs(AskPolicy("graph", 0.5)) == (None,)  # no files named: the pipelines' own graph
+    with pytest.raises(ValueError):
+        AskPolicy("graph", 0.5, "scene_graph")  # a name, not a list of names
+
+
 def test_the_pipelines_grasp_with_the_flip_their_k_gpn_was_evaluated_with():
     from hitlgrasp.data.transforms import image_tensor
     from hitlgrasp.pipelines.parts import Parts

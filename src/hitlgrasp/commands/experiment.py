@@ -18,7 +18,7 @@ def default_ask_policy() -> AskPolicy:
     """The asking robot's operating point (``configs/ask.json``, chosen on validation); never asking without it."""
     try:
         setting = json.loads(ASK_CONFIG.read_text())
-        return AskPolicy(str(setting["signal"]), float(setting["threshold"]))
+        return AskPolicy(str(setting["signal"]), float(setting["threshold"]), tuple(setting.get("graphs", ())))
     except (OSError, ValueError, KeyError, TypeError):
         return AskPolicy()
 
@@ -71,9 +71,12 @@ def experiment() -> None:
               help="What SceneText-Ask-BERT reads as its confidence (default: configs/ask.json, chosen on validation).")
 @click.option("--ask-threshold", type=click.FloatRange(0, 1),
               help="SceneText-Ask-BERT asks below this confidence (default: configs/ask.json, chosen on validation).")
+@click.option("--ask-graph", "ask_graphs", multiple=True,
+              help="A scene-graph file (stem in weights/, or a path) whose graspability the graph signals average; "
+                   "repeatable (default: configs/ask.json's).")
 def table1_command(data_root: Path, split: str, protocol: str, out: Path, seed: int, limit: int | None,
                    force: bool, quiet: bool, own_encoder: bool, own_box: bool, intervention_rate: float,
-                   ask_signal: str | None, ask_threshold: float | None) -> None:
+                   ask_signal: str | None, ask_threshold: float | None, ask_graphs: tuple[str, ...]) -> None:
     """Every pipeline of the paper's Table 1 (and the asking robot) on one split: OUT/table1.md and .json;
     on val also OUT/ask.json, the asking robot's operating point."""
     from hitlgrasp.data.vmrd import DatasetError
@@ -85,7 +88,8 @@ def table1_command(data_root: Path, split: str, protocol: str, out: Path, seed: 
     names = ("table1.md", "table1.json") + (("ask.json",) if split == "val" else ())
     targets = prepare_out(out, names, force)
     default = default_ask_policy()
-    policy = AskPolicy(ask_signal or default.signal, default.threshold if ask_threshold is None else ask_threshold)
+    policy = AskPolicy(ask_signal or default.signal, default.threshold if ask_threshold is None else ask_threshold,
+                       ask_graphs or default.graphs)
     try:
         planner = Planner(Parts(share_encoder=not own_encoder, grounding_regions=not own_box))
         found = list(outcomes(planner, data_root, split, protocol, intervention_rate, seed, policy, limit, not quiet))
@@ -100,10 +104,10 @@ def table1_command(data_root: Path, split: str, protocol: str, out: Path, seed: 
     if split == "val":
         best = result["ask_best_policy"]
         point = result["ask_operating_points"][best["signal"]]
-        targets[2].write_text(json.dumps({"signal": best["signal"], "threshold": best["threshold"],
-                                          "chosen_on": f"{data_root} val", "asked_percent": point["asked_percent"],
-                                          "R@1": point["R@1"], "full_intervention_R@1":
-                                          result["rows"]["SceneText-Interv-BERT"]["R@1"]}, indent=1))
+        targets[2].write_text(json.dumps({
+            "signal": best["signal"], "threshold": best["threshold"], "graphs": list(policy.graphs),
+            "chosen_on": f"{data_root} val", "asked_percent": point["asked_percent"], "R@1": point["R@1"],
+            "full_intervention_R@1": result["rows"]["SceneText-Interv-BERT"]["R@1"]}, indent=1))
     click.echo(markdown(result))
 
 

@@ -84,7 +84,7 @@ def scene_plans(planner: Planner, record: SceneRecord, rate: float, seed: int, p
              "SceneText-Ask-BERT": planner.ask(scene, SimulatedHuman(record, 1.0, seed, "human"), policy)}
     own = plans["SceneText-BERT"]
     own.extra["right"] = human.is_wrong(own.explanation or "") is False
-    own.graph_score = planner.graph_score(scene, own.box)
+    own.graph_score = planner.graph_score(scene, own.box, planner.asking_graphs(policy))
     return plans
 
 
@@ -181,7 +181,8 @@ def table(outcomes_: list[SceneOutcome], protocol: str, rate: float, policy: Ask
             "stacked_scenes": sum(o.has_stack for o in outcomes_),
             "intervened_percent": rows["SceneText-Interv-BERT"]["corrected_percent"],
             "explanations_wrong_percent": round(100.0 * wrong / len(outcomes_), 2),
-            "ask_policy": {"signal": policy.signal, "threshold": policy.threshold}, "rows": rows,
+            "ask_policy": {"signal": policy.signal, "threshold": policy.threshold, "graphs": list(policy.graphs)},
+            "rows": rows,
             "ask_curves": curves, "ask_operating_points": points,
             "ask_best_policy": {"signal": chosen.signal, "threshold": chosen.threshold}, "scenes_detail": per_scene}
 

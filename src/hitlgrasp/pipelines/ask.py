@@ -17,7 +17,13 @@ class AskPolicy:
 
     signal: str = "product"
     threshold: float = 0.0
+    # the scene-graph files whose graspability the graph signals average (stems in the weights folder, or paths);
+    # empty: the pipelines' own scene graph. A second file trained on other scenes errs on other objects.
+    graphs: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if self.signal not in SIGNALS:
             raise ValueError(f"the asking signal is one of {SIGNALS}, not {self.signal!r}")
+        if isinstance(self.graphs, str) or not all(isinstance(g, str) and g for g in self.graphs):
+            raise ValueError(f"the asking robot's scene graphs are a list of file names, not {self.graphs!r}")
+        object.__setattr__(self, "graphs", tuple(self.graphs))

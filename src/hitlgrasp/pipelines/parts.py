@@ -88,5 +88,7 @@ class Parts:
             return self.flip_grasps
         return bool(self._grasp(with_k).config.eval.flip_test)
 
-    def scene_graph_model(self) -> Any:
-        return self._load("scenegraph", self.scene_graph, "scenegraph").model
+    def scene_graph_model(self, stem: Path | None = None) -> Any:
+        """The scene graph of ``stem`` (default: the pipelines' own, ``scene_graph``)."""
+        stem = self.scene_graph if stem is None else stem
+        return self._load(f"scenegraph:{Path(stem).resolve()}", stem, "scenegraph").model

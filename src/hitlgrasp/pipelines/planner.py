@@ -15,8 +15,9 @@ Boxes are in the image's pixels; grasps in the grasp detector's input pixels (th
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 
 import torch
 
@@ -24,6 +25,7 @@ from hitlgrasp.models.grasp_detector.model import GraspPrediction
 from hitlgrasp.models.grounding.inference import grounding_threshold
 from hitlgrasp.models.grounding.region_choice import RegionTable
 from hitlgrasp.models.scene_graph.inference import graspability_of, graspable_nodes
+from hitlgrasp.paths import WEIGHTS
 from hitlgrasp.pipelines.ask import GRAPH_SIGNALS, AskPolicy
 from hitlgrasp.pipelines.features import SceneFeatures
 from hitlgrasp.pipelines.parts import Parts
@@ -115,19 +117,28 @@ class Planner:
     def end2end(self, scene: SceneFeatures) -> Plan:
         return Plan("End2End", self.grasps(scene, None, with_k=False))
 
-    def graph_nodes(self, scene: SceneFeatures) -> tuple[torch.Tensor, torch.Tensor]:
-        """The scene graph's nodes (boxes in image pixels, graspability), computed once per image."""
+    def graph_nodes(self, scene: SceneFeatures, stem: Path | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """The nodes of the scene graph of ``stem`` (default: the pipelines' own) as boxes in image pixels and
+        graspability, computed once per image and file."""
+        stem = Path(self.parts.scene_graph if stem is None else stem).resolve()
+
         def make() -> tuple[torch.Tensor, torch.Tensor]:
             c = self.parts.explainer().detector.config
-            boxes, probs = graspable_nodes(self.parts.scene_graph_model(), scene.regions(), c.width, c.height)
+            boxes, probs = graspable_nodes(self.parts.scene_graph_model(stem), scene.regions(), c.width, c.height)
             sx, sy = scene.image.width / c.width, scene.image.height / c.height
             return boxes * torch.tensor([sx, sy, sx, sy]), probs
 
-        return scene.memo("graph-nodes", make)
+        return scene.memo(("graph-nodes", str(stem)), make)
 
-    def graph_score(self, scene: SceneFeatures, box: Box | None) -> float:
-        """How graspable the scene graph finds the object at ``box`` (0 without a box)."""
-        return 0.0 if box is None else graspability_of(*self.graph_nodes(scene), box)
+    def graph_score(self, scene: SceneFeatures, box: Box | None, stems: Sequence[Path | None] = (None,)) -> float:
+        """How graspable the scene graphs of ``stems`` find the object at ``box``, averaged (0 without a box)."""
+        if box is None:
+            return 0.0
+        return sum(graspability_of(*self.graph_nodes(scene, stem), box) for stem in stems) / len(stems)
+
+    def asking_graphs(self, policy: AskPolicy) -> tuple[Path | None, ...]:
+        """The scene-graph files whose graspability ``policy``'s graph signals average."""
+        return tuple(WEIGHTS / name for name in policy.graphs) or (None,)
 
     def scene_graph(self, scene: SceneFeatures) -> Plan:
         boxes, probs = self.graph_nodes(scene)
@@ -172,7 +183,7 @@ class Planner:
         own = self.scene_text(scene, encoder)
         name = f"SceneText-Ask-{encoder_name(encoder)}"
         if policy.signal in GRAPH_SIGNALS:
-            own.graph_score = self.graph_score(scene, own.box)
+            own.graph_score = self.graph_score(scene, own.box, self.asking_graphs(policy))
         confidence = own.signal(policy.signal)
         if confidence >= policy.threshold:
             return replace(own, pipeline=name, confidence=confidence)
