@@ -34,9 +34,14 @@ for command in (data, train, evaluate, ground_command, explain_command, export_c
               type=click.Path(file_okay=False, path_type=Path))
 def demo_command(out: Path) -> None:
     """Run the main job on the bundled sample scenes and say what it showed."""
+    from hitlgrasp.commands.common import fail
+    from hitlgrasp.commands.experiment import AskConfigError
     from hitlgrasp.demo import run_demo
 
-    run_demo(out)
+    try:
+        run_demo(out)
+    except AskConfigError as err:
+        fail(str(err))
 
 
 if __name__ == "__main__":

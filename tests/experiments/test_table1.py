@@ -70,3 +70,28 @@ def test_the_asking_robot_asks_the_least_confident_first_and_stops_when_close_en
     assert operating_point(curve, full=90.0)["asked_percent"] == 100.0
     pooled = curve_of([0.1, 0.9, 0.2, 0.8], [False, True, False, True], [True, True, False, True], steps=4)
     assert pooled == curve  # from each scene's numbers alone, as several runs' scenes are pooled
+
+
+def test_a_malformed_asking_point_is_an_error_naming_the_file_not_a_robot_that_never_asks(tmp_path: Path,
+                                                                                          monkeypatch):
+    import hitlgrasp.commands.experiment as experiment
+
+    config = tmp_path / "ask.json"
+    monkeypatch.setattr(experiment, "ASK_CONFIG", config)
+    assert experiment.default_ask_policy().threshold == 0.0  # no file: never asking
+    for bad in ("{", '{"signal": "graph"}', '{"signal": "mood", "threshold": 0.5}',
+                '{"signal": "graph", "threshold": 0.9, "graphs": "scene_graph"}', "[1, 2]"):
+        config.write_text(bad)
+        try:
+            experiment.default_ask_policy()
+        except experiment.AskConfigError as err:
+            assert str(config) in str(err)
+        else:
+            raise AssertionError(f"{bad!r} was read as an asking point")
+    config.write_text('{"signal": "graph", "threshold": 0.9, "graphs": ["scene_graph", "scene_graph_ask"]}')
+    assert experiment.default_ask_policy().graphs == ("scene_graph", "scene_graph_ask")
+    config.write_text("{")
+    result = CliRunner().invoke(main, ["experiment", "table1", "--data", str(SAMPLE_SIM), "--split", "val", "--out",
+                                       str(tmp_path / "t1"), "--quiet"])
+    assert result.exit_code == 1 and "not an asking point" in result.output
+    assert not (tmp_path / "t1" / "table1.json").exists()

@@ -14,13 +14,20 @@ from hitlgrasp.pipelines.ask import SIGNALS, AskPolicy
 ASK_CONFIG = CONFIGS / "ask.json"
 
 
+class AskConfigError(ValueError):
+    """``configs/ask.json`` is there but is not an asking point."""
+
+
 def default_ask_policy() -> AskPolicy:
-    """The asking robot's operating point (``configs/ask.json``, chosen on validation); never asking without it."""
+    """The asking robot's operating point (``configs/ask.json``, chosen on validation); never asking without the
+    file. A file that is there but malformed is an error naming it, not a robot that silently never asks."""
+    if not ASK_CONFIG.exists():
+        return AskPolicy()
     try:
         setting = json.loads(ASK_CONFIG.read_text())
-        return AskPolicy(str(setting["signal"]), float(setting["threshold"]), tuple(setting.get("graphs", ())))
-    except (OSError, ValueError, KeyError, TypeError):
-        return AskPolicy()
+        return AskPolicy(str(setting["signal"]), float(setting["threshold"]), setting.get("graphs", ()))
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as err:
+        raise AskConfigError(f"{ASK_CONFIG}: not an asking point ({type(err).__name__}: {err})") from err
 
 
 def prepare_out(out: Path, names: tuple[str, ...], force: bool) -> list[Path]:
@@ -87,10 +94,10 @@ def table1_command(data_root: Path, split: str, protocol: str, out: Path, seed: 
 
     names = ("table1.md", "table1.json") + (("ask.json",) if split == "val" else ())
     targets = prepare_out(out, names, force)
-    default = default_ask_policy()
-    policy = AskPolicy(ask_signal or default.signal, default.threshold if ask_threshold is None else ask_threshold,
-                       ask_graphs or default.graphs)
     try:
+        default = default_ask_policy()
+        policy = AskPolicy(ask_signal or default.signal, default.threshold if ask_threshold is None else ask_threshold,
+                           ask_graphs or default.graphs)
         planner = Planner(Parts(share_encoder=not own_encoder, grounding_regions=not own_box))
         found = list(outcomes(planner, data_root, split, protocol, intervention_rate, seed, policy, limit, not quiet))
         result = table(found, protocol, intervention_rate, policy)
