@@ -79,8 +79,8 @@ def experiment() -> None:
 @click.option("--ask-threshold", type=click.FloatRange(0, 1),
               help="SceneText-Ask-BERT asks below this confidence (default: configs/ask.json, chosen on validation).")
 @click.option("--ask-graph", "ask_graphs", multiple=True,
-              help="A scene-graph file (stem in weights/, or a path) whose graspability the graph signals average; "
-                   "repeatable (default: configs/ask.json's).")
+              help="A scene-graph file (stem in weights/, or an absolute path) whose graspability the graph "
+                   "signals average; repeatable (default: configs/ask.json's).")
 def table1_command(data_root: Path, split: str, protocol: str, out: Path, seed: int, limit: int | None,
                    force: bool, quiet: bool, own_encoder: bool, own_box: bool, intervention_rate: float,
                    ask_signal: str | None, ask_threshold: float | None, ask_graphs: tuple[str, ...]) -> None:

@@ -17,7 +17,7 @@ class AskPolicy:
 
     signal: str = "product"
     threshold: float = 0.0
-    # the scene-graph files whose graspability the graph signals average (stems in the weights folder, or paths);
+    # the scene-graph files whose graspability the graph signals average (stems in the weights folder or absolute);
     # empty: the pipelines' own scene graph. A second file trained on other scenes errs on other objects.
     graphs: tuple[str, ...] = ()
 
