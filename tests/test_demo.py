@@ -11,7 +11,9 @@ def test_demo_explains_asks_grounds_and_grasps_three_scenes(tmp_path: Path, monk
     monkeypatch.setenv("HITLGRASP_CACHE", str(tmp_path / "cache"))
     result = CliRunner().invoke(main, ["demo", "--out", str(tmp_path)])
     assert result.exit_code == 0, result.output
-    assert result.output.count("robot says") == 3
-    assert result.output.count("grounding (bert)") == 3
-    assert result.output.count("and asks\n") + result.output.count("and goes on\n") == 3
-    assert len(list(tmp_path.glob("sim_*.png"))) == 3
+    scenes = result.output.count("robot says")
+    assert scenes in (3, 4)  # three, and a fourth where the person corrects the robot when none of them did
+    assert result.output.count("grounding (bert)") == scenes
+    assert result.output.count("and asks\n") + result.output.count("and goes on\n") == scenes
+    assert "the person types" in result.output
+    assert len(list(tmp_path.glob("sim_*.png"))) == scenes

@@ -3,7 +3,8 @@
 For each scene the robot explains which object it will pick (captioner) and how sure it is; when it is
 unsure it asks, and a simulated person reads the explanation and corrects it when it is wrong; the sentence
 is grounded to a box (BERT) and K-GPN grasps that box. Nothing in the loop sees a ground-truth box; the
-labels are used only afterwards, to say whether the outcome was right.
+labels are used only afterwards, to say whether the outcome was right, and to find one more scene, where
+the robot asks and is corrected, when none of the first three shows that path.
 """
 
 from __future__ import annotations
@@ -40,7 +41,7 @@ def outcome(plan: Plan, record: SceneRecord, planner: Planner) -> str:
     return "a correct collision-free grasp" if right else "not a labelled free grasp"
 
 
-def run_scene(planner: Planner, record: SceneRecord, policy: AskPolicy, out: Path) -> None:
+def run_scene(planner: Planner, record: SceneRecord, policy: AskPolicy, out: Path) -> Plan:
     image = record.load_image()
     scene = planner.features(image)
     click.echo(f"scene {record.root.name}/{record.image_id}")
@@ -77,6 +78,17 @@ def run_scene(planner: Planner, record: SceneRecord, policy: AskPolicy, out: Pat
     picture = out / f"{record.root.name}_{record.image_id}.png"
     canvas.save(picture)
     click.echo(f"  drawn: {picture}")
+    return plan
+
+
+def first_corrected(planner: Planner, records: list[SceneRecord], policy: AskPolicy) -> SceneRecord | None:
+    """The first scene where the robot asks and the simulated person corrects it, so that the demo shows that
+    path too (the labels choose which scene is shown, never what the loop does in it)."""
+    for record in records:
+        plan = planner.ask(planner.features(record.load_image()), SimulatedHuman(record, rate=1.0), policy)
+        if plan.corrected:
+            return record
+    return None
 
 
 def run_demo(out: Path) -> None:
@@ -86,6 +98,11 @@ def run_demo(out: Path) -> None:
         status = "valid" if report.ok else f"INVALID ({len(report.problems)} problems)"
         click.echo(f"sample {domain}: {report.summary()} - {status}")
     planner, policy = Planner(), default_ask_policy()
-    for record in SceneRecords(SAMPLES / "sim", "test")[:2] + SceneRecords(SAMPLES / "sim", "val")[:1]:
-        run_scene(planner, record, policy, out)
+    plans = [run_scene(planner, record, policy, out)
+             for record in SceneRecords(SAMPLES / "sim", "test")[:2] + SceneRecords(SAMPLES / "sim", "val")[:1]]
+    if not any(plan.corrected for plan in plans):
+        record = first_corrected(planner, list(SceneRecords(SAMPLES / "sim", "train")), policy)
+        if record is not None:
+            click.echo("and a bundled scene where the robot asks and the person corrects it:")
+            run_scene(planner, record, policy, out)
     click.echo(f"the grounded box in blue, K-GPN's best grasp in magenta. Pictures in {out}/")
