@@ -1,10 +1,11 @@
-"""One scene through SceneText-BERT (explain, ground, grasp; target 100 ms), the asking robot's check of its
-plan with the scene graph (the "graph" signal), and a person's correction re-planned from the cached image
-features (ground the new sentence, grasp its box; target 30 ms).
+"""One scene through SceneText-BERT (explain, ground, grasp, and the robot's self-check of its explanation with
+the scene graph; target 100 ms), the asking robot's check of its plan with the scene graph after it (the "graph"
+signal: nothing more to compute when the self-check read the same files), and a person's correction re-planned
+from the cached image features (ground the new sentence, grasp its box; target 30 ms).
 
     .venv/bin/python benchmarks/pipeline_speed.py --data data/sim [--threads 2] [--own-grounding-encoder]
         [--own-grounding-box] [--no-grasp-flip] [--full-precision-bert] [--full-precision-captioner]
-        [--one-thread-roi-align] [--stages]
+        [--one-thread-roi-align] [--no-self-check] [--stages]
 
 By default the grounding model reads the region detector's pyramid, as the pipelines do; with
 --own-grounding-encoder it runs its own copy of that encoder; with --no-grasp-flip K-GPN reads the image
@@ -34,6 +35,7 @@ from hitlgrasp.models import threaded_roi_align
 from hitlgrasp.pipelines.features import SceneFeatures
 from hitlgrasp.pipelines.parts import Parts
 from hitlgrasp.pipelines.planner import Planner
+from hitlgrasp.pipelines.self_check import SelfCheck
 from hitlgrasp.pipelines.simulated_human import SimulatedHuman
 
 from cpu_steal import StealMeter
@@ -62,6 +64,8 @@ def timed_stages(planner: Planner, scene: SceneFeatures, text: str | None) -> di
     box, _, found = step("grounding rest", lambda: planner.ground(scene, caption.text, "bert"))
     step("grasp backbone", lambda: scene.grasp_features(True))
     step("K-GPN heads", lambda: planner.grasps(scene, box if found else None))
+    if planner.self_check.on:  # the steps above are cached: what is left is the graphs and any next explanation
+        step("self-check", lambda: planner.scene_text(scene, "bert"))
     if text is not None:
         model.clear_text_cache()
         step("re-plan: text encoder", lambda: model.sentence_vectors([text]))
@@ -84,11 +88,14 @@ def main() -> None:
     parser.add_argument("--full-precision-captioner", action="store_true",
                         help="beam search without half-precision weights")
     parser.add_argument("--one-thread-roi-align", action="store_true", help="RoIAlign in one call")
+    parser.add_argument("--no-self-check", action="store_true",
+                        help="the robot says its first explanation, without the scene graph's check")
     parser.add_argument("--stages", action="store_true", help="also time each step of the scene and re-plan")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     planner = Planner(Parts(share_encoder=not args.own_grounding_encoder, grounding_regions=not args.own_grounding_box,
-                            flip_grasps=False if args.no_grasp_flip else None))
+                            flip_grasps=False if args.no_grasp_flip else None),
+                      self_check=SelfCheck() if args.no_self_check else None)
     records = SceneRecords(args.data, args.split)
     grounding_model = planner.parts.grounder("bert").model
     if args.full_precision_bert:
@@ -124,9 +131,10 @@ def main() -> None:
             planner.replan(scene, text, "bert")
             replan_times.append(time.perf_counter() - start)
     scene_times, graph_times, replan_times = scene_times[1:], graph_times[1:], replan_times[1:]  # warm-up calls
-    print(f"SceneText-BERT: median {median_ms(scene_times)} ms per scene (p90 "
-          f"{1000 * sorted(scene_times)[int(0.9 * (len(scene_times) - 1))]:.1f}); the scene-graph check: median "
-          f"{median_ms(graph_times)} ms; a correction's re-plan from cached features: median "
+    checked = "its self-check included" if planner.self_check.on else "no self-check"
+    print(f"SceneText-BERT ({checked}): median {median_ms(scene_times)} ms per scene (p90 "
+          f"{1000 * sorted(scene_times)[int(0.9 * (len(scene_times) - 1))]:.1f}); the asking robot's scene-graph "
+          f"check after it: median {median_ms(graph_times)} ms; a correction's re-plan from cached features: median "
           f"{median_ms(replan_times)} ms; {len(scene_times)} scenes, {args.threads} threads, {steal.describe()}")
     if stages:
         print("step medians (ms): " + ", ".join(f"{name} {median_ms(times)}" for name, times in stages.items()))

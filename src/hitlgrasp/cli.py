@@ -37,10 +37,11 @@ def demo_command(out: Path) -> None:
     from hitlgrasp.commands.common import fail
     from hitlgrasp.commands.experiment import AskConfigError
     from hitlgrasp.demo import run_demo
+    from hitlgrasp.pipelines.self_check import SelfCheckConfigError
 
     try:
         run_demo(out)
-    except AskConfigError as err:
+    except (AskConfigError, SelfCheckConfigError) as err:
         fail(str(err))
 
 

@@ -1,10 +1,11 @@
 """``hitlgrasp demo``: the real loop on the bundled sample scenes, with the committed weights.
 
-For each scene the robot explains which object it will pick (captioner) and how sure it is; when it is
-unsure it asks, and a simulated person reads the explanation and corrects it when it is wrong; the sentence
-is grounded to a box (BERT) and K-GPN grasps that box. Nothing in the loop sees a ground-truth box; the
-labels are used only afterwards, to say whether the outcome was right, and to find one more scene, where
-the robot asks and is corrected, when none of the first three shows that path.
+For each scene the robot explains which object it will pick (captioner; it may say its next explanation when
+the scene graph finds the first one's object hard to grasp) and how sure it is; when it is unsure it asks,
+and a simulated person reads the explanation and corrects it when it is wrong; the sentence is grounded to a
+box (BERT) and K-GPN grasps that box. Nothing in the loop sees a ground-truth box; the labels are used only
+afterwards, to say whether the outcome was right, and to find one more scene, where the robot asks and is
+corrected, when none of the first three shows that path.
 """
 
 from __future__ import annotations
@@ -50,6 +51,10 @@ def run_scene(planner: Planner, record: SceneRecord, policy: AskPolicy, out: Pat
     right = judge(own.explanation or "", record)[0]
     click.echo(f"  robot says: '{own.explanation}' (sentence probability {own.explanation_score:.2g}; the labels "
                f"say it is {'right' if right else 'wrong'})")
+    if own.dropped_explanation:
+        click.echo(f"  (it first thought of '{own.dropped_explanation}', but the scene graphs rate that object's "
+                   f"graspability below {planner.self_check.threshold:.2f}, so it says its next explanation; "
+                   f"graspability {own.graph_score:.2f})")
     plan = planner.ask(scene, person, policy)
     if plan.asked:
         click.echo(f"  the robot is unsure ({policy.signal} confidence {plan.confidence:.4f} below "

@@ -11,6 +11,7 @@ from hitlgrasp.experiments.table1 import ROWS, SceneOutcome, ask_curve, curve_of
 from hitlgrasp.models.grasp_detector.model import GraspPrediction
 from hitlgrasp.pipelines.ask import SIGNALS
 from hitlgrasp.pipelines.planner import Plan
+from hitlgrasp.pipelines.self_check import load_self_check
 from hitlgrasp.structures.grasp import Grasp
 from tiny import SAMPLE_SIM
 
@@ -29,8 +30,26 @@ def test_table1_writes_every_row_and_refuses_to_overwrite(tmp_path: Path, monkey
     ask = json.loads((out / "ask.json").read_text())
     assert {"signal", "threshold"} <= set(ask) and set(table["ask_operating_points"]) == set(SIGNALS)
     assert ask["graphs"] == table["ask_policy"]["graphs"] == list(default_ask_policy().graphs)
+    check = load_self_check()
+    assert table["self_check"] == {"beams": check.beams, "threshold": check.threshold, "graphs": list(check.graphs)}
     again = CliRunner().invoke(main, args)
     assert again.exit_code == 1 and "--force" in again.output
+
+
+def test_table1_without_the_self_check_and_with_a_malformed_one(tmp_path: Path, monkeypatch):
+    import hitlgrasp.pipelines.self_check as self_check
+
+    monkeypatch.setenv("HITLGRASP_CACHE", str(tmp_path / "cache"))
+    args = ["experiment", "table1", "--data", str(SAMPLE_SIM), "--split", "test", "--limit", "1", "--quiet"]
+    result = CliRunner().invoke(main, args + ["--out", str(tmp_path / "plain"), "--no-self-check"])
+    assert result.exit_code == 0, result.output
+    assert json.loads((tmp_path / "plain" / "table1.json").read_text())["self_check"]["beams"] == 1
+    config = tmp_path / "self_check.json"
+    config.write_text('{"beams": 2}')
+    monkeypatch.setattr(self_check, "SELF_CHECK_CONFIG", config)
+    result = CliRunner().invoke(main, args + ["--out", str(tmp_path / "bad")])
+    assert result.exit_code == 1 and str(config) in result.output and "not a self-check" in result.output
+    assert not (tmp_path / "bad" / "table1.json").exists()
 
 
 def test_intervention_curve_writes_table_json_and_plot(tmp_path: Path, monkeypatch):

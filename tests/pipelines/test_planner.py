@@ -6,6 +6,7 @@ import torch
 from hitlgrasp.data.records import SceneRecords
 from hitlgrasp.pipelines.ask import AskPolicy
 from hitlgrasp.pipelines.planner import Correction, Planner
+from hitlgrasp.pipelines.self_check import SelfCheck
 from hitlgrasp.pipelines.simulated_human import SimulatedHuman, target_object
 from tiny import SAMPLE_SIM
 
@@ -122,6 +123,7 @@ def test_the_graph_signal_reads_the_scene_graphs_graspability_of_the_chosen_obje
 def test_the_asking_robot_averages_the_graspability_of_its_scene_graphs(planner):
     from hitlgrasp.paths import WEIGHTS
 
+    planner = Planner(planner.parts, self_check=SelfCheck())  # the self-check reads graphs of its own
     record = SceneRecords(SAMPLE_SIM, "test")[0]
     scene = planner.features(record.load_image())
     own = planner.scene_text(scene, "bert")

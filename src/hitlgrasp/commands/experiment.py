@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import asdict
 from pathlib import Path
 
 import click
@@ -60,9 +61,22 @@ def common_options(command):
                           "detector's pyramid (slower; exact at the image's bottom edge)."),
         click.option("--own-grounding-box", "own_box", is_flag=True,
                      help="The grounding model's own box, without choosing among the region detector's regions."),
+        click.option("--no-self-check", "no_self_check", is_flag=True,
+                     help="The robot says its first explanation, without checking its object with the scene graph "
+                          "(configs/self_check.json), as the paper's robot does."),
     ]):
         command = option(command)
     return command
+
+
+def experiment_planner(own_encoder: bool, own_box: bool, no_self_check: bool):
+    """The pipelines as the common options set them up (the committed parts, self-check and all, by default)."""
+    from hitlgrasp.pipelines.parts import Parts
+    from hitlgrasp.pipelines.planner import Planner
+    from hitlgrasp.pipelines.self_check import SelfCheck
+
+    return Planner(Parts(share_encoder=not own_encoder, grounding_regions=not own_box),
+                   self_check=SelfCheck() if no_self_check else None)
 
 
 @click.group()
@@ -82,15 +96,14 @@ def experiment() -> None:
               help="A scene-graph file (stem in weights/, or an absolute path) whose graspability the graph "
                    "signals average; repeatable (default: configs/ask.json's).")
 def table1_command(data_root: Path, split: str, protocol: str, out: Path, seed: int, limit: int | None,
-                   force: bool, quiet: bool, own_encoder: bool, own_box: bool, intervention_rate: float,
+                   force: bool, quiet: bool, own_encoder: bool, own_box: bool, no_self_check: bool,
+                   intervention_rate: float,
                    ask_signal: str | None, ask_threshold: float | None, ask_graphs: tuple[str, ...]) -> None:
     """Every pipeline of the paper's Table 1 (and the asking robot) on one split: OUT/table1.md and .json;
     on val also OUT/ask.json, the asking robot's operating point."""
     from hitlgrasp.data.vmrd import DatasetError
     from hitlgrasp.engine.checkpoint import CheckpointError
     from hitlgrasp.experiments.table1 import markdown, outcomes, table
-    from hitlgrasp.pipelines.parts import Parts
-    from hitlgrasp.pipelines.planner import Planner
 
     names = ("table1.md", "table1.json") + (("ask.json",) if split == "val" else ())
     targets = prepare_out(out, names, force)
@@ -98,14 +111,14 @@ def table1_command(data_root: Path, split: str, protocol: str, out: Path, seed: 
         default = default_ask_policy()
         policy = AskPolicy(ask_signal or default.signal, default.threshold if ask_threshold is None else ask_threshold,
                            ask_graphs or default.graphs)
-        planner = Planner(Parts(share_encoder=not own_encoder, grounding_regions=not own_box))
+        planner = experiment_planner(own_encoder, own_box, no_self_check)
         found = list(outcomes(planner, data_root, split, protocol, intervention_rate, seed, policy, limit, not quiet))
         result = table(found, protocol, intervention_rate, policy)
     except (DatasetError, CheckpointError) as err:
         fail([str(p) for p in err.problems] if isinstance(err, DatasetError) else str(err))
     except ValueError as err:
         fail(str(err))
-    result |= {"split": split, "data": str(data_root), "seed": seed}
+    result |= {"split": split, "data": str(data_root), "seed": seed, "self_check": asdict(planner.self_check)}
     targets[0].write_text(markdown(result))
     targets[1].write_text(json.dumps(result, indent=1))
     if split == "val":
@@ -123,19 +136,17 @@ def table1_command(data_root: Path, split: str, protocol: str, out: Path, seed: 
 @click.option("--k", default="5", show_default=True, type=click.Choice(["1", "3", "5", "10"]),
               help="F1 from P@k and R@k (the metric's cut-offs).")
 def curve_command(data_root: Path, split: str, protocol: str, out: Path, seed: int, limit: int | None, force: bool,
-                  quiet: bool, own_encoder: bool, own_box: bool, k: str) -> None:
+                  quiet: bool, own_encoder: bool, own_box: bool, no_self_check: bool, k: str) -> None:
     """F1 of SceneText-BERT and SceneText-Interv-BERT at intervention rates 0, 25, 50, 75 and 100%:
     OUT/intervention_curve.md, .json and .png."""
     from hitlgrasp.data.vmrd import DatasetError
     from hitlgrasp.engine.checkpoint import CheckpointError
     from hitlgrasp.experiments.intervention_curve import curve_markdown, intervention_curve, plot_curve
-    from hitlgrasp.pipelines.parts import Parts
-    from hitlgrasp.pipelines.planner import Planner
 
     md, js, png = prepare_out(out, ("intervention_curve.md", "intervention_curve.json", "intervention_curve.png"),
                               force)
     try:
-        planner = Planner(Parts(share_encoder=not own_encoder, grounding_regions=not own_box))
+        planner = experiment_planner(own_encoder, own_box, no_self_check)
         result = intervention_curve(planner, data_root, split, int(k), seed, protocol, limit, not quiet)
     except (DatasetError, CheckpointError) as err:
         fail([str(p) for p in err.problems] if isinstance(err, DatasetError) else str(err))

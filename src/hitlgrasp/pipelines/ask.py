@@ -24,6 +24,12 @@ class AskPolicy:
     def __post_init__(self) -> None:
         if self.signal not in SIGNALS:
             raise ValueError(f"the asking signal is one of {SIGNALS}, not {self.signal!r}")
-        if isinstance(self.graphs, str) or not all(isinstance(g, str) and g for g in self.graphs):
-            raise ValueError(f"the asking robot's scene graphs are a list of file names, not {self.graphs!r}")
-        object.__setattr__(self, "graphs", tuple(self.graphs))
+        object.__setattr__(self, "graphs", graph_names(self.graphs, "the asking robot's"))
+
+
+def graph_names(graphs: object, whose: str) -> tuple[str, ...]:
+    """``graphs`` as a tuple of scene-graph file names, or a ValueError saying ``whose`` they were."""
+    if isinstance(graphs, str) or not isinstance(graphs, (list, tuple)) or not all(isinstance(g, str) and g
+                                                                                 for g in graphs):
+        raise ValueError(f"{whose} scene graphs are a list of file names, not {graphs!r}")
+    return tuple(graphs)

@@ -39,7 +39,12 @@ class SceneFeatures:
         return self.memo("regions", lambda: self.parts.explainer().regions_and_pyramid(self.image))
 
     def caption(self) -> Caption:
-        return self.memo("caption", lambda: self.parts.explainer().caption(self.regions()))
+        """The robot's explanation (the captioner's first choice)."""
+        return self.captions()[0]
+
+    def captions(self) -> list[Caption]:
+        """Every final beam of the captioner, in the order the robot would say them."""
+        return self.memo("captions", lambda: self.parts.explainer().captions(self.regions()))
 
     def grounding_features(self, encoder: str) -> dict[int, Tensor]:
         """The grounding model's image features; from the region detector's pyramid when the detector has

@@ -3,7 +3,9 @@ and returns ranked grasps.
 
 - ``End2End``: MultiGrasp over the whole image, no object chosen.
 - ``SceneGraph-Rep``: the scene graph's most graspable node is k for K-GPN.
-- ``SceneText-Transformer`` / ``SceneText-BERT``: the robot's explanation, grounded, is k.
+- ``SceneText-Transformer`` / ``SceneText-BERT``: the robot's explanation, grounded, is k. With a self-check
+  (pipelines/self_check.py) the robot first asks the scene graph whether that object is graspable and may say
+  its next explanation instead.
 - ``SceneText-Interv-Oracle``: as SceneText-BERT; where the person intervenes, the true box of a
   collision-free object is k.
 - ``SceneText-Interv-Transformer`` / ``-BERT``: where the person intervenes, their sentence, grounded, is k.
@@ -29,6 +31,7 @@ from hitlgrasp.paths import WEIGHTS
 from hitlgrasp.pipelines.ask import GRAPH_SIGNALS, AskPolicy
 from hitlgrasp.pipelines.features import SceneFeatures
 from hitlgrasp.pipelines.parts import Parts
+from hitlgrasp.pipelines.self_check import SelfCheck, load_self_check
 
 Box = list[float]
 @dataclass(frozen=True)
@@ -57,6 +60,7 @@ class Plan:
     corrected: bool = False  # the person corrected it
     confidence: float | None = None  # the asking robot's confidence in its own plan
     graph_score: float | None = None  # how graspable the scene graph finds the object at k (when asked for)
+    dropped_explanation: str | None = None  # the robot's first explanation, where its self-check said another
     extra: dict = field(default_factory=dict)
 
     @property
@@ -70,8 +74,12 @@ class Plan:
 
 
 class Planner:
-    def __init__(self, parts: Parts | None = None, top: int = 10):
+    """Every pipeline from one set of parts. ``self_check``: how the robot checks its explanation before it
+    speaks (default: the committed ``configs/self_check.json``; ``SelfCheck()`` says the first explanation)."""
+
+    def __init__(self, parts: Parts | None = None, top: int = 10, self_check: SelfCheck | None = None):
         self.parts, self.top = parts or Parts(), top
+        self.self_check = load_self_check() if self_check is None else self_check
 
     def features(self, image) -> SceneFeatures:
         return SceneFeatures(image, self.parts)
@@ -138,7 +146,7 @@ class Planner:
 
     def asking_graphs(self, policy: AskPolicy) -> tuple[Path | None, ...]:
         """The scene-graph files whose graspability ``policy``'s graph signals average."""
-        return tuple(WEIGHTS / name for name in policy.graphs) or (None,)
+        return graph_stems(policy.graphs)
 
     def scene_graph(self, scene: SceneFeatures) -> Plan:
         boxes, probs = self.graph_nodes(scene)
@@ -155,9 +163,31 @@ class Planner:
                     grounding_score=score, found=found)
 
     def scene_text(self, scene: SceneFeatures, encoder: str) -> Plan:
-        caption = scene.caption()
-        plan = self.replan(scene, caption.text, encoder, f"SceneText-{encoder_name(encoder)}")
+        """The robot explains, grounds its explanation and grasps that object; with the self-check on, it says
+        the first of its best explanations whose object the scene graphs find graspable enough, else the one
+        whose object they find most graspable."""
+        name = f"SceneText-{encoder_name(encoder)}"
+        check, captions = self.self_check, scene.captions()
+        stems = graph_stems(check.graphs)
+        plans: dict[int, Plan] = {}
+        graspable: dict[int, float] = {}
+
+        def plan_of(k: int) -> Plan:
+            if k not in plans:
+                plans[k] = self.replan(scene, captions[k].text, encoder, name)
+            return plans[k]
+
+        def graspability(k: int) -> float:
+            graspable[k] = self.graph_score(scene, plan_of(k).box, stems)
+            return graspable[k]
+
+        said = check.choose(graspability, len(captions)) if check.on else 0
+        plan, caption = plan_of(said), captions[said]
         plan.explanation, plan.explanation_score = caption.text, caption.score
+        if check.on:
+            plan.graph_score = graspable[said]
+            if said:
+                plan.dropped_explanation = captions[0].text
         plan.confidence = plan.signal("product")
         return plan
 
@@ -197,6 +227,11 @@ def signal_value(name: str, caption: float | None, grounding: float | None, gras
     caption, grounding, grasp, graph = caption or 0.0, grounding or 0.0, grasp or 0.0, graph or 0.0
     return {"product": caption * grounding * grasp, "caption": caption, "grounding": grounding, "grasp": grasp,
             "graph": graph, "grasp_graph": grasp * graph}[name]
+
+
+def graph_stems(names: Sequence[str]) -> tuple[Path | None, ...]:
+    """Scene-graph files named in weights/ (or absolute) as checkpoint stems; none named: the pipelines' own."""
+    return tuple(WEIGHTS / name for name in names) or (None,)
 
 
 def encoder_name(encoder: str) -> str:

@@ -111,7 +111,14 @@ def best_index(ranker: BeamRanker, features: list[list[float]]) -> int:
 
 def rank(beams: list[Caption], regions: Regions, min_score: float, ranker: BeamRanker) -> Caption:
     """The beam the ranker gives the highest chance of being right (the first of equals)."""
-    return beams[best_index(ranker, all_features(beams, regions, min_score, ranker.width, ranker.height))]
+    return ranked(beams, regions, min_score, ranker)[0]
+
+
+def ranked(beams: list[Caption], regions: Regions, min_score: float, ranker: BeamRanker) -> list[Caption]:
+    """Every beam, the ranker's likeliest right first (of equals, the more probable beam first): :func:`rank`'s
+    choice, then what the robot would say instead."""
+    scores = [ranker.score(f) for f in all_features(beams, regions, min_score, ranker.width, ranker.height)]
+    return [beams[k] for k in sorted(range(len(beams)), key=lambda k: (-scores[k], k))]
 
 
 def fit(features: torch.Tensor, right: torch.Tensor, decay: float, width: int, height: int) -> BeamRanker:

@@ -16,7 +16,7 @@ from torch import Tensor
 
 from hitlgrasp.data.transforms import image_tensor
 from hitlgrasp.models.captioner.model import Caption, Captioner
-from hitlgrasp.models.captioner.region_check import explain_batch
+from hitlgrasp.models.captioner.region_check import ranked_explanations
 from hitlgrasp.models.region_detector.cache import load_matching_detector
 from hitlgrasp.models.region_detector.inputs import region_inputs
 from hitlgrasp.models.region_detector.model import RegionDetector, Regions
@@ -63,10 +63,15 @@ class Explainer:
 
     @torch.inference_mode()
     def caption(self, regions: Regions) -> Caption:
+        return self.captions(regions)[0]
+
+    @torch.inference_mode()
+    def captions(self, regions: Regions) -> list[Caption]:
+        """Every final beam, in the order the robot would say them (:meth:`caption` first)."""
         c = self.detector.config
         m = self.captioner.config
-        return explain_batch(self.captioner, [region_inputs(regions, c.width, c.height, m.class_features)],
-                             [regions])[0]
+        return ranked_explanations(self.captioner, [region_inputs(regions, c.width, c.height, m.class_features)],
+                                   [regions])[0]
 
     def explain(self, image: Image.Image) -> Explanation:
         regions = self.regions(image)

@@ -140,16 +140,25 @@ def explain_batch(model: Captioner, inputs: list[Tensor], detected: list[Regions
     """Each image's explanation: of its :func:`final_beams`, the one the model's beam ranker rates best when
     it has one (beam_ranker.py), else the one ``choose`` picks; an image without ``detected`` regions gets
     its most probable beam."""
-    from hitlgrasp.models.captioner.beam_ranker import rank  # it reads this module's backing
+    return [beams[0] for beams in ranked_explanations(model, inputs, detected)]
+
+
+def ranked_explanations(model: Captioner, inputs: list[Tensor], detected: list[Regions | None]
+                        ) -> list[list[Caption]]:
+    """Each image's final beams in the order the robot would say them: :func:`explain_batch`'s explanation first
+    (the beam ranker's order, or ``choose``'s pick before the rest by probability), so that a robot that doubts
+    its first explanation can say its next (pipelines/self_check.py)."""
+    from hitlgrasp.models.captioner.beam_ranker import ranked  # it reads this module's backing
 
     c = model.config
     beams, detected = final_beams(model, inputs, detected)
 
-    def said(b: list[Caption], d: Regions | None) -> Caption:
+    def in_order(b: list[Caption], d: Regions | None) -> list[Caption]:
         if d is None or not c.region_check:
-            return b[0]
+            return b
         if c.beam_ranker is not None:
-            return rank(b, d, c.region_min_score, c.beam_ranker)
-        return choose(b, d, c.region_min_score, c.support_weight)
+            return ranked(b, d, c.region_min_score, c.beam_ranker)
+        first = choose(b, d, c.region_min_score, c.support_weight)
+        return [first] + [beam for beam in b if beam is not first]
 
-    return [said(b, d) for b, d in zip(beams, detected)]
+    return [in_order(b, d) for b, d in zip(beams, detected)]
