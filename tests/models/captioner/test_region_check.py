@@ -10,6 +10,7 @@ from hitlgrasp.models.captioner.region_check import (
     detected_words,
     every_reading,
     explain_batch,
+    readable_first,
     support,
 )
 from hitlgrasp.models.region_detector.model import Regions
@@ -90,3 +91,12 @@ def test_every_reading_offers_a_box_as_each_class_it_scores_as():
     assert not borne_out("tape on the left of cup", named, 0.3)
     assert borne_out("tape on the left of cup", every_reading(named), 0.3)
     assert every_reading(SCENE) is SCENE  # no class scores: as it is
+
+
+def test_a_readable_explanation_comes_before_one_the_checker_cannot_read():
+    beams = [Caption("", -1.0), Caption("sitting on notebook", -1.5), Caption("cup on notebook", -2.0),
+             Caption("box on the left of cup", -3.0)]
+    ordered = readable_first(beams)
+    assert [b.text for b in ordered] == ["cup on notebook", "box on the left of cup", "", "sitting on notebook"]
+    assert readable_first(beams[2:]) == beams[2:]  # already readable first: the order stays
+    assert readable_first(beams[:2]) == beams[:2]  # nothing readable: the order stays

@@ -161,4 +161,21 @@ def ranked_explanations(model: Captioner, inputs: list[Tensor], detected: list[R
         first = choose(b, d, c.region_min_score, c.support_weight)
         return [first] + [beam for beam in b if beam is not first]
 
-    return [in_order(b, d) for b, d in zip(beams, detected)]
+    return [readable_first(in_order(b, d)) for b, d in zip(beams, detected)]
+
+
+def readable_first(beams: list[Caption]) -> list[Caption]:
+    """The beams the sentence checker can read, then the rest, each in its order: on images unlike the training
+    scenes the ranker may put "" or "sitting on notebook" first, and a robot should not say that while it has a
+    sentence a person can read (on the generated splits the first beam is always readable, so nothing changes)."""
+    flags = [readable(beam.text) for beam in beams]
+    return [b for b, ok in zip(beams, flags) if ok] + [b for b, ok in zip(beams, flags) if not ok]
+
+
+def readable(text: str) -> bool:
+    """Whether the sentence checker can read ``text`` as a description."""
+    try:
+        parse_description(text)
+    except DescriptionError:
+        return False
+    return True
