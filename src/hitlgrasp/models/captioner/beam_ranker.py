@@ -105,8 +105,13 @@ def all_features(beams: list[Caption], regions: Regions, min_score: float, width
 def best_index(ranker: BeamRanker, features: list[list[float]]) -> int:
     """Which of the beams (their :func:`all_features`) the ranker gives the highest chance of being right;
     the first of equals."""
+    return ranker_order(ranker, features)[0]
+
+
+def ranker_order(ranker: BeamRanker, features: list[list[float]]) -> list[int]:
+    """The beams' indices, the ranker's likeliest right first (of equals, the earlier beam first)."""
     scores = [ranker.score(f) for f in features]
-    return max(range(len(scores)), key=lambda k: (scores[k], -k))
+    return sorted(range(len(scores)), key=lambda k: (-scores[k], k))
 
 
 def rank(beams: list[Caption], regions: Regions, min_score: float, ranker: BeamRanker) -> Caption:
@@ -117,8 +122,8 @@ def rank(beams: list[Caption], regions: Regions, min_score: float, ranker: BeamR
 def ranked(beams: list[Caption], regions: Regions, min_score: float, ranker: BeamRanker) -> list[Caption]:
     """Every beam, the ranker's likeliest right first (of equals, the more probable beam first): :func:`rank`'s
     choice, then what the robot would say instead."""
-    scores = [ranker.score(f) for f in all_features(beams, regions, min_score, ranker.width, ranker.height)]
-    return [beams[k] for k in sorted(range(len(beams)), key=lambda k: (-scores[k], k))]
+    return [beams[k] for k in ranker_order(ranker, all_features(beams, regions, min_score, ranker.width,
+                                                                  ranker.height))]
 
 
 def fit(features: torch.Tensor, right: torch.Tensor, decay: float, width: int, height: int) -> BeamRanker:
