@@ -5,14 +5,16 @@ from the cached image features (ground the new sentence, grasp its box; target 3
 
     .venv/bin/python benchmarks/pipeline_speed.py --data data/sim [--threads 2] [--own-grounding-encoder]
         [--own-grounding-box] [--no-grasp-flip] [--full-precision-bert] [--full-precision-captioner]
-        [--one-thread-roi-align] [--no-self-check] [--stages]
+        [--one-thread-roi-align] [--every-thread] [--no-self-check] [--stages]
 
 By default the grounding model reads the region detector's pyramid, as the pipelines do; with
 --own-grounding-encoder it runs its own copy of that encoder; with --no-grasp-flip K-GPN reads the image
 alone, not also its mirror image (its checkpoint's test-time flip, which the pipelines follow); with
 --full-precision-bert BERT multiplies by its own single-precision matrices, not half-precision copies, and
 with --full-precision-captioner the captioner's beam search does; with --one-thread-roi-align RoIAlign pools
-its boxes in torchvision's one call, not spread over the threads (models/threaded_roi_align.py). With
+its boxes in torchvision's one call, not spread over the threads (models/threaded_roi_align.py); with
+--every-thread the small steps (beam search, grounding a sentence, the scene graphs) run on every thread, not
+on one (models/few_threads.py). With
 --stages each scene runs a second time, step by step, to say where the time goes (the steps are the ones
 ``Planner.scene_text`` and ``Planner.replan`` take, in their order).
 """
@@ -32,6 +34,7 @@ import torch
 from hitlgrasp.commands.experiment import default_ask_policy
 from hitlgrasp.data.records import SceneRecords
 from hitlgrasp.models import threaded_roi_align
+from hitlgrasp.models.few_threads import use_few_threads
 from hitlgrasp.pipelines.features import SceneFeatures
 from hitlgrasp.pipelines.parts import Parts
 from hitlgrasp.pipelines.planner import Planner
@@ -88,6 +91,8 @@ def main() -> None:
     parser.add_argument("--full-precision-captioner", action="store_true",
                         help="beam search without half-precision weights")
     parser.add_argument("--one-thread-roi-align", action="store_true", help="RoIAlign in one call")
+    parser.add_argument("--every-thread", action="store_true",
+                        help="the small steps on every thread, not on one")
     parser.add_argument("--no-self-check", action="store_true",
                         help="the robot says its first explanation, without the scene graph's check")
     parser.add_argument("--stages", action="store_true", help="also time each step of the scene and re-plan")
@@ -103,6 +108,7 @@ def main() -> None:
     if args.full_precision_captioner:
         planner.parts.explainer().captioner.use_half_weights(False)
     threaded_roi_align.use_threads(not args.one_thread_roi_align)
+    use_few_threads(not args.every_thread)
     graphs = planner.asking_graphs(default_ask_policy())  # the asking robot's scene graphs, as committed
     scene_times, graph_times, replan_times = [], [], []
     stages: dict[str, list[float]] = defaultdict(list)

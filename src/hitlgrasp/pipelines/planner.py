@@ -23,6 +23,7 @@ from pathlib import Path
 
 import torch
 
+from hitlgrasp.models.few_threads import few_threads
 from hitlgrasp.models.grasp_detector.model import GraspPrediction
 from hitlgrasp.models.grounding.inference import grounding_threshold
 from hitlgrasp.models.grounding.region_choice import RegionTable
@@ -115,8 +116,9 @@ class Planner:
             tables = [scene.memo(("region-table", encoder), lambda: RegionTable.from_regions(
                 scene.regions(), model.config.width / c.width, model.config.height / c.height, every_class))]
         threshold = grounding_threshold(loaded.config, tables is not None)
-        result = model.ground_features(scene.grounding_features(encoder), torch.tensor([0]), [text], threshold,
-                                       tables)[0]
+        features = scene.grounding_features(encoder)
+        with few_threads():  # one sentence: small operations, faster on one thread
+            result = model.ground_features(features, torch.tensor([0]), [text], threshold, tables)[0]
         sx, sy = scene.image.width / model.config.width, scene.image.height / model.config.height
         x1, y1, x2, y2 = result.box
         return [x1 * sx, y1 * sy, x2 * sx, y2 * sy], result.score, result.found

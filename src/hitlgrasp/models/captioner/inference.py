@@ -17,6 +17,7 @@ from torch import Tensor
 from hitlgrasp.data.transforms import image_tensor
 from hitlgrasp.models.captioner.model import Caption, Captioner
 from hitlgrasp.models.captioner.region_check import ranked_explanations
+from hitlgrasp.models.few_threads import few_threads
 from hitlgrasp.models.region_detector.cache import load_matching_detector
 from hitlgrasp.models.region_detector.inputs import region_inputs
 from hitlgrasp.models.region_detector.model import RegionDetector, Regions
@@ -70,8 +71,9 @@ class Explainer:
         """Every final beam, in the order the robot would say them (:meth:`caption` first)."""
         c = self.detector.config
         m = self.captioner.config
-        return ranked_explanations(self.captioner, [region_inputs(regions, c.width, c.height, m.class_features)],
-                                   [regions])[0]
+        with few_threads():  # one image's beam search: small products, faster on one thread
+            return ranked_explanations(self.captioner, [region_inputs(regions, c.width, c.height,
+                                                                      m.class_features)], [regions])[0]
 
     def explain(self, image: Image.Image) -> Explanation:
         regions = self.regions(image)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import torch
 from torchvision.ops import box_iou
 
+from hitlgrasp.models.few_threads import few_threads
 from hitlgrasp.models.region_detector.inputs import region_inputs
 from hitlgrasp.models.region_detector.model import Regions
 from hitlgrasp.models.scene_graph.model import SceneGraphModel
@@ -22,7 +23,8 @@ def graspable_nodes(model: SceneGraphModel, regions: Regions, width: int, height
         return torch.zeros(0, 4), torch.zeros(0)
     kept = Regions(regions.boxes[keep].float(), regions.labels[keep], regions.scores[keep], regions.features[keep])
     scale = torch.tensor([width, height, width, height], dtype=torch.float32)
-    out = model(region_inputs(kept, width, height, True), kept.boxes / scale)
+    with few_threads():  # a graph of some twenty nodes: small operations, faster on one thread
+        out = model(region_inputs(kept, width, height, True), kept.boxes / scale)
     return kept.boxes, torch.sigmoid(out.graspable_logits)
 
 
