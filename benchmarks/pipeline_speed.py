@@ -5,7 +5,7 @@ from the cached image features (ground the new sentence, grasp its box; target 3
 
     .venv/bin/python benchmarks/pipeline_speed.py --data data/sim [--threads 2] [--own-grounding-encoder]
         [--own-grounding-box] [--no-grasp-flip] [--full-precision-bert] [--full-precision-captioner]
-        [--one-thread-roi-align] [--every-thread] [--no-self-check] [--stages]
+        [--one-thread-roi-align] [--every-thread] [--no-self-check] [--stages] [--paired-threads]
 
 By default the grounding model reads the region detector's pyramid, as the pipelines do; with
 --own-grounding-encoder it runs its own copy of that encoder; with --no-grasp-flip K-GPN reads the image
@@ -16,7 +16,9 @@ its boxes in torchvision's one call, not spread over the threads (models/threade
 --every-thread the small steps (beam search, grounding a sentence, the scene graphs) run on every thread, not
 on one (models/few_threads.py). With
 --stages each scene runs a second time, step by step, to say where the time goes (the steps are the ones
-``Planner.scene_text`` and ``Planner.replan`` take, in their order).
+``Planner.scene_text`` and ``Planner.replan`` take, in their order). With --paired-threads every scene and
+re-plan runs twice in a row, its small steps on one thread and on every thread, the order alternating, and the
+figure is the median of the pairs' differences: the machine's speed drifts more from run to run than that.
 """
 
 from __future__ import annotations
@@ -77,6 +79,39 @@ def timed_stages(planner: Planner, scene: SceneFeatures, text: str | None) -> di
     return steps
 
 
+def timed_scene(planner: Planner, image, text: str | None) -> tuple[float, float | None]:
+    """Seconds for one scene through SceneText-BERT on fresh features, and for the re-plan of ``text`` after it."""
+    planner.parts.grounder("bert").model.clear_text_cache()
+    start = time.perf_counter()
+    scene = planner.features(image)
+    planner.scene_text(scene, "bert")
+    middle = time.perf_counter()
+    if text is None:
+        return middle - start, None
+    planner.replan(scene, text, "bert")
+    return middle - start, time.perf_counter() - middle
+
+
+def paired_threads(planner: Planner, records: SceneRecords, limit: int) -> None:
+    """Each scene (and its re-plan) twice in a row, the small steps on one thread and on every thread, the order
+    alternating; prints both medians and the median of the pairs' differences."""
+    times: dict[bool, list[tuple[float, float | None]]] = {True: [], False: []}
+    for i in range(min(limit, len(records))):
+        record = records[i]
+        image = record.load_image()
+        correction = SimulatedHuman(record).correction()
+        text = None if correction is None else correction.text
+        for few in ((True, False) if i % 2 else (False, True)):
+            use_few_threads(few)
+            times[few].append(timed_scene(planner, image, text))
+    use_few_threads(True)
+    for name, column in (("a scene", 0), ("a re-plan", 1)):
+        pairs = [(a[column], b[column]) for a, b in zip(times[True][1:], times[False][1:]) if a[column] is not None]
+        few, every = ([pair[k] for pair in pairs] for k in (0, 1))
+        print(f"{name}: median {median_ms(few)} ms with the small steps on one thread, {median_ms(every)} ms on "
+              f"every thread; saved (median of {len(pairs)} pairs) {median_ms([b - a for a, b in pairs])} ms")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--data", type=Path, required=True)
@@ -96,6 +131,8 @@ def main() -> None:
     parser.add_argument("--no-self-check", action="store_true",
                         help="the robot says its first explanation, without the scene graph's check")
     parser.add_argument("--stages", action="store_true", help="also time each step of the scene and re-plan")
+    parser.add_argument("--paired-threads", action="store_true",
+                        help="time each scene with the small steps on one thread and on every thread, in turn")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     planner = Planner(Parts(share_encoder=not args.own_grounding_encoder, grounding_regions=not args.own_grounding_box,
@@ -109,6 +146,9 @@ def main() -> None:
         planner.parts.explainer().captioner.use_half_weights(False)
     threaded_roi_align.use_threads(not args.one_thread_roi_align)
     use_few_threads(not args.every_thread)
+    if args.paired_threads:
+        paired_threads(planner, records, args.limit)
+        return
     graphs = planner.asking_graphs(default_ask_policy())  # the asking robot's scene graphs, as committed
     scene_times, graph_times, replan_times = [], [], []
     stages: dict[str, list[float]] = defaultdict(list)
