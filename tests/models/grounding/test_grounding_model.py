@@ -1,3 +1,4 @@
+import pytest
 import torch
 
 from hitlgrasp.data.grounding_dataset import GroundingDataset
@@ -50,7 +51,8 @@ def test_image_features_are_reused_by_every_sentence():
     texts = ["cup on box", "box under cup"]
     together = model.ground_features(features, torch.zeros(2, dtype=torch.long), texts)
     alone = [model.ground(image, [t])[0] for t in texts]
-    assert [r.box for r in together] == [r.box for r in alone]
+    # batched and single sentences may take different float kernels: equal to rounding, not bit for bit
+    assert [r.box for r in together] == [pytest.approx(r.box, abs=1e-3) for r in alone]
     assert all(0 <= r.box[0] <= r.box[2] <= 96 and 0 <= r.box[1] <= r.box[3] <= 72 for r in together)
 
 
