@@ -10,8 +10,9 @@ person's corrections, on the scenes of every file pooled.
     .venv/bin/python benchmarks/self_check_choice.py choose runs/self_check_val.jsonl runs/self_check_s101.jsonl \\
         [--write configs/self_check.json]
 
-``collect`` reads the committed parts and the scene graphs of ``configs/ask.json`` (``--graph`` to name others).
-``choose`` keeps the rule with the best pooled mean of the two R@1s, the robot alone and with the person: a
+``collect`` reads the committed parts and the scene graphs of ``configs/ask.json`` (``--graph`` to name others),
+and keeps each file's graspability as well as their mean, so that ``choose --graph`` can score the mean of any of
+those files. ``choose`` keeps the rule with the best pooled mean of the two R@1s, the robot alone and with the person: a
 check that helps the robot alone but costs the person's corrections more trades one pipeline for another. The
 person's correction does not depend on which explanation the robot said (it describes the scene's target
 object), so it is grounded once per scene.
@@ -60,12 +61,23 @@ def collect(data: Path, split: str, out: Path, graphs: tuple[str, ...], beams: i
             rows = []
             for caption in scene.captions()[:beams]:
                 plan = planner.replan(scene, caption.text, "bert")
+                each = {name: planner.graph_score(scene, plan.box, (stem,)) for name, stem in zip(graphs, stems)}
                 rows.append({"text": caption.text, "graph": planner.graph_score(scene, plan.box, stems),
-                             "hit": top_right(plan, query.truths), "wrong": person.is_wrong(caption.text)})
+                             "graph_by_file": each, "hit": top_right(plan, query.truths),
+                             "wrong": person.is_wrong(caption.text)})
             correction = person.correction()
             corrected = (top_right(planner.replan(scene, correction.text, "bert"), query.truths)
                          if correction is not None and correction.text is not None else None)
             f.write(json.dumps({"image_id": record.image_id, "beams": rows, "corrected_hit": corrected}) + "\n")
+
+
+def graspability(beam: dict, graphs: tuple[str, ...]) -> float:
+    """The mean graspability of a beam's object by the files ``graphs`` (as collected, when the file has no
+    figure per file or ``graphs`` is empty)."""
+    each = beam.get("graph_by_file", {})
+    if not graphs or not all(name in each for name in graphs):
+        return beam["graph"]
+    return sum(each[name] for name in graphs) / len(graphs)
 
 
 def scores(scenes: list[dict], check: SelfCheck) -> tuple[float, float]:
@@ -73,7 +85,7 @@ def scores(scenes: list[dict], check: SelfCheck) -> tuple[float, float]:
     own = fixed = 0
     for scene in scenes:
         beams = scene["beams"]
-        graphs = [beam["graph"] for beam in beams]
+        graphs = [graspability(beam, check.graphs) for beam in beams]
         said = beams[check.choose(graphs.__getitem__, len(beams))]
         corrected = said["hit"] if scene["corrected_hit"] is None else scene["corrected_hit"]
         own += said["hit"]
