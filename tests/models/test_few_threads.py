@@ -10,12 +10,9 @@ from hitlgrasp.models.scene_graph.model import SceneGraphModel
 from hitlgrasp.structures.scene import CLASSES
 
 
-@pytest.fixture
-def two_threads():
-    saved = torch.get_num_threads()
-    torch.set_num_threads(2)
+@pytest.fixture(autouse=True)
+def few_threads_on():
     yield
-    torch.set_num_threads(saved)
     use_few_threads(True)
 
 

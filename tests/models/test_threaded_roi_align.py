@@ -1,20 +1,11 @@
 from collections import OrderedDict
 
-import pytest
 import torch
 from torchvision.ops import MultiScaleRoIAlign
 from torchvision.ops import roi_align as torchvision_roi_align
 
 from hitlgrasp.models import threaded_roi_align
 from hitlgrasp.models.threaded_roi_align import ThreadedMultiScaleRoIAlign, as_rois, roi_align
-
-
-@pytest.fixture
-def two_threads():
-    saved = torch.get_num_threads()
-    torch.set_num_threads(2)
-    yield
-    torch.set_num_threads(saved)
 
 
 def _boxes(count: int, size: float, seed: int = 0) -> torch.Tensor:
