@@ -11,6 +11,7 @@ import click
 from hitlgrasp.commands.common import fail
 from hitlgrasp.paths import CONFIGS
 from hitlgrasp.pipelines.ask import SIGNALS, AskPolicy
+from hitlgrasp.pipelines.setting_files import read_setting
 
 ASK_CONFIG = CONFIGS / "ask.json"
 
@@ -22,13 +23,9 @@ class AskConfigError(ValueError):
 def default_ask_policy() -> AskPolicy:
     """The asking robot's operating point (``configs/ask.json``, chosen on validation); never asking without the
     file. A file that is there but malformed is an error naming it, not a robot that silently never asks."""
-    if not ASK_CONFIG.exists():
-        return AskPolicy()
-    try:
-        setting = json.loads(ASK_CONFIG.read_text())
-        return AskPolicy(str(setting["signal"]), float(setting["threshold"]), setting.get("graphs", ()))
-    except (OSError, ValueError, KeyError, TypeError, AttributeError) as err:
-        raise AskConfigError(f"{ASK_CONFIG}: not an asking point ({type(err).__name__}: {err})") from err
+    return read_setting(ASK_CONFIG, lambda setting: AskPolicy(str(setting["signal"]), float(setting["threshold"]),
+                                                             setting.get("graphs", ())),
+                        AskPolicy(), "an asking point", AskConfigError)
 
 
 def prepare_out(out: Path, names: tuple[str, ...], force: bool) -> list[Path]:

@@ -11,13 +11,13 @@ scenes (``configs/self_check.json``); without that file the robot says its first
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 from hitlgrasp.paths import CONFIGS
 from hitlgrasp.pipelines.ask import graph_names
+from hitlgrasp.pipelines.setting_files import read_setting
 
 SELF_CHECK_CONFIG = CONFIGS / "self_check.json"
 
@@ -64,11 +64,8 @@ class SelfCheck:
 def load_self_check(path: Path | None = None) -> SelfCheck:
     """The self-check a file holds (default: the committed one); no check without the file. A file that is there
     but malformed is an error naming it, not a robot that silently stops checking itself."""
-    path = SELF_CHECK_CONFIG if path is None else path
-    if not path.exists():
-        return SelfCheck()
-    try:
-        setting = json.loads(path.read_text())
+    def make(setting: dict) -> SelfCheck:
         return SelfCheck(setting["beams"], float(setting["threshold"]), setting.get("graphs", ()))
-    except (OSError, ValueError, KeyError, TypeError, AttributeError) as err:
-        raise SelfCheckConfigError(f"{path}: not a self-check ({type(err).__name__}: {err})") from err
+
+    return read_setting(SELF_CHECK_CONFIG if path is None else path, make, SelfCheck(), "a self-check",
+                        SelfCheckConfigError)
