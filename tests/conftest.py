@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+import torch
 from PIL import Image
 
 WIDTH, HEIGHT = 200, 150
@@ -56,3 +57,12 @@ def client():
     cid = physics.connect()
     yield cid
     physics.pb.disconnect(cid)
+
+
+@pytest.fixture
+def two_threads():
+    """torch on two threads for the test, the count as it was afterwards."""
+    saved = torch.get_num_threads()
+    torch.set_num_threads(2)
+    yield
+    torch.set_num_threads(saved)
