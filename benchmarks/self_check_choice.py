@@ -12,10 +12,10 @@ person's corrections, on the scenes of every file pooled.
 
 ``collect`` reads the committed parts and the scene graphs of ``configs/ask.json`` (``--graph`` to name others),
 and keeps each file's graspability as well as their mean, so that ``choose --graph`` can score the mean of any of
-those files. ``choose`` keeps the rule with the best pooled mean of the two R@1s, the robot alone and with the person: a
-check that helps the robot alone but costs the person's corrections more trades one pipeline for another. The
-person's correction does not depend on which explanation the robot said (it describes the scene's target
-object), so it is grounded once per scene.
+those files (by default the files of the committed ``configs/self_check.json``). ``choose`` keeps the rule with
+the best pooled mean of the two R@1s, the robot alone and with the person: a check that helps the robot alone but
+costs the person's corrections more trades one pipeline for another. The person's correction does not depend on
+which explanation the robot said (it describes the scene's target object), so it is grounded once per scene.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from hitlgrasp.data.grasp_dataset import GraspDataset
 from hitlgrasp.evaluation.grasp_eval import make_query
 from hitlgrasp.pipelines.parts import Parts
 from hitlgrasp.pipelines.planner import Plan, Planner, graph_stems
-from hitlgrasp.pipelines.self_check import SelfCheck
+from hitlgrasp.pipelines.self_check import SelfCheck, load_self_check
 from hitlgrasp.pipelines.simulated_human import SimulatedHuman
 from hitlgrasp.structures.grasp import matches_any
 
@@ -129,7 +129,9 @@ def main() -> None:
     pick.add_argument("--write", type=Path)
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
-    graphs = tuple(args.graph or default_ask_policy().graphs)
+    # collect reads every file the asking robot reads; choose, by default, the files the committed check reads
+    committed = load_self_check().graphs if args.command == "choose" else ()
+    graphs = tuple(args.graph or committed or default_ask_policy().graphs)
     if args.command == "collect":
         collect(args.data, args.split, args.out, graphs, args.beams, args.limit)
     else:
