@@ -156,10 +156,7 @@ def main() -> None:
         for i in range(min(args.limit, len(records))):
             record = records[i]
             image = record.load_image()
-            grounding_model.clear_text_cache()
-            start = time.perf_counter()
-            planner.scene_text(planner.features(image), "bert")
-            scene_times.append(time.perf_counter() - start)
+            scene_times.append(timed_scene(planner, image, None)[0])
             scene = planner.features(image)
             own = planner.scene_text(scene, "bert")
             start = time.perf_counter()
