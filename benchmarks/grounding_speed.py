@@ -20,7 +20,7 @@ from pathlib import Path
 import torch
 
 from hitlgrasp.data.grounding_dataset import GroundingDataset
-from hitlgrasp.models.few_threads import few_threads, use_few_threads
+from hitlgrasp.models.few_threads import use_few_threads
 from hitlgrasp.models.grounding.inference import grounding_threshold, region_reader
 from hitlgrasp.paths import DEFAULT_GROUNDING_WEIGHTS
 from hitlgrasp.registry import load
@@ -45,7 +45,6 @@ def main() -> None:
     threshold = grounding_threshold(config, reader is not None)
     data = GroundingDataset(args.data, args.split, config.model.width, config.model.height, styles=("human",))
     whole, correction = [], []
-    index = torch.zeros(1, dtype=torch.long)
     for i in range(min(args.limit, len(data))):
         sample = data[i]
         if not sample.queries:
@@ -54,14 +53,12 @@ def main() -> None:
         model.clear_text_cache()
         start = time.perf_counter()
         features = model.image_features(sample.image[None])
-        tables = None if reader is None else [reader.table(sample.image)]
-        with few_threads():
-            model.ground_features(features, index, [text], threshold, tables)
+        table = None if reader is None else reader.table(sample.image)
+        model.ground_sentence(features, text, threshold, table)
         whole.append(time.perf_counter() - start)
         model.clear_text_cache()
         start = time.perf_counter()
-        with few_threads():
-            model.ground_features(features, index, [text + " please"], threshold, tables)
+        model.ground_sentence(features, text + " please", threshold, table)
         correction.append(time.perf_counter() - start)
     whole, correction = whole[1:], correction[1:]  # the first call warms up
     print(f"{args.encoder}: median {1000 * statistics.median(whole):.1f} ms per sentence and image "

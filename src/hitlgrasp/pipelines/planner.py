@@ -23,7 +23,6 @@ from pathlib import Path
 
 import torch
 
-from hitlgrasp.models.few_threads import few_threads
 from hitlgrasp.models.grasp_detector.model import GraspPrediction
 from hitlgrasp.models.grounding.inference import grounding_threshold
 from hitlgrasp.models.grounding.region_choice import RegionTable
@@ -109,16 +108,14 @@ class Planner:
     def _ground(self, scene: SceneFeatures, text: str, encoder: str) -> tuple[Box, float, bool]:
         loaded = self.parts.grounder(encoder)
         model = loaded.model
-        tables = None
+        table = None
         if self.parts.grounding_reads_regions(encoder):
             c = self.parts.explainer().detector.config
             every_class = model.config.region_choice.every_class
-            tables = [scene.memo(("region-table", encoder), lambda: RegionTable.from_regions(
-                scene.regions(), model.config.width / c.width, model.config.height / c.height, every_class))]
-        threshold = grounding_threshold(loaded.config, tables is not None)
-        features = scene.grounding_features(encoder)
-        with few_threads():  # one sentence: small operations, faster on one thread
-            result = model.ground_features(features, torch.tensor([0]), [text], threshold, tables)[0]
+            table = scene.memo(("region-table", encoder), lambda: RegionTable.from_regions(
+                scene.regions(), model.config.width / c.width, model.config.height / c.height, every_class))
+        threshold = grounding_threshold(loaded.config, table is not None)
+        result = model.ground_sentence(scene.grounding_features(encoder), text, threshold, table)
         sx, sy = scene.image.width / model.config.width, scene.image.height / model.config.height
         x1, y1, x2, y2 = result.box
         return [x1 * sx, y1 * sy, x2 * sx, y2 * sy], result.score, result.found

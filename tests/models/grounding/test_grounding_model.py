@@ -56,6 +56,18 @@ def test_image_features_are_reused_by_every_sentence():
     assert all(0 <= r.box[0] <= r.box[2] <= 96 and 0 <= r.box[1] <= r.box[3] <= 72 for r in together)
 
 
+def test_one_sentence_is_grounded_on_one_thread_as_the_batch_grounds_it(two_threads, monkeypatch):
+    model = tiny_model().eval()
+    features = model.image_features(torch.rand(1, 3, 72, 96))
+    batched = model.ground_features(features, torch.zeros(2, dtype=torch.long), ["cup on box", "box"])
+    threads = []
+    own_answer = model.own_answer
+    monkeypatch.setattr(model, "own_answer", lambda *a: threads.append(torch.get_num_threads()) or own_answer(*a))
+    alone = model.ground_sentence(features, "cup on box")
+    assert threads == [1] and torch.get_num_threads() == 2
+    assert alone.box == pytest.approx(batched[0].box, abs=1e-3) and alone.found == batched[0].found
+
+
 def test_training_builds_the_transformer_vocabulary_from_the_training_text():
     config = tiny_grounding()
     task, train_set = training(config, SAMPLE_SIM)

@@ -9,7 +9,6 @@ from PIL import Image
 
 from hitlgrasp.data.transforms import image_tensor
 from hitlgrasp.language.sentences import check_sentence
-from hitlgrasp.models.few_threads import few_threads
 
 
 def grounding_threshold(config: Any, with_regions: bool) -> float:
@@ -37,11 +36,9 @@ def ground_image(model: Any, image: Image.Image, text: str, threshold: float, re
     text = check_sentence(text)
     config = model.config
     tensor = image_tensor(image, config.width, config.height)
-    regions = None if reader is None else [reader.table(tensor)]
     with torch.no_grad():
-        features = model.image_features(tensor[None])
-    with few_threads():  # one sentence: small operations, faster on one thread
-        result = model.ground_features(features, torch.tensor([0]), [text], threshold, regions)[0]
+        table = None if reader is None else reader.table(tensor)
+        result = model.ground_sentence(model.image_features(tensor[None]), text, threshold, table)
     read_as = model.sentences_as_read([text])[0]
     sx, sy = image.width / config.width, image.height / config.height
     x1, y1, x2, y2 = result.box

@@ -25,6 +25,7 @@ from hitlgrasp.language.words import Vocabulary
 from hitlgrasp.models.darknet import Residual, build_visual, conv_bn, cut_to_input
 from hitlgrasp.models.dense_classes import dense_class_heads, dense_class_loss
 from hitlgrasp.models.fast_inference import FastInference
+from hitlgrasp.models.few_threads import few_threads
 from hitlgrasp.models.grounding.config import GroundingConfig
 from hitlgrasp.models.grounding.region_choice import (
     RegionScores,
@@ -515,6 +516,14 @@ class GroundingModel(nn.Module):
         return torch.minimum(boxes.clamp(min=0), limits)
 
     @torch.no_grad()
+    def ground_sentence(self, features: dict[int, Tensor], text: str, threshold: float = 0.5,
+                        region_table: RegionTable | None = None) -> GroundingResult:
+        """One sentence on one image's features (a person's correction, ``hitlgrasp ground``), on one thread:
+        a sentence is hundreds of small operations, faster there (models/few_threads.py)."""
+        with few_threads():
+            return self.ground_features(features, torch.zeros(1, dtype=torch.long), [text], threshold,
+                                        None if region_table is None else [region_table])[0]
+
     def ground(self, images: Tensor, texts: list[str], image_index: Tensor | None = None,
                threshold: float = 0.5, regions: list[RegionTable] | None = None) -> list[GroundingResult]:
         """Ground each sentence in its image (``image_index``; default: sentence n in image n)."""
