@@ -7,7 +7,7 @@ from click.testing import CliRunner
 
 from hitlgrasp.cli import main
 from hitlgrasp.commands.experiment import default_ask_policy
-from hitlgrasp.experiments.table1 import ROWS, SceneOutcome, ask_curve, curve_of, operating_point
+from hitlgrasp.experiments.table1 import ROWS, SceneOutcome, ask_curve, curve_of, operating_point, policy_curves
 from hitlgrasp.models.grasp_detector.model import GraspPrediction
 from hitlgrasp.pipelines.ask import SIGNALS
 from hitlgrasp.pipelines.planner import Plan
@@ -27,6 +27,9 @@ def test_table1_writes_every_row_and_refuses_to_overwrite(tmp_path: Path, monkey
     assert {"R@1", "P@10", "chosen_free_percent", "R@1_stacks"} <= set(table["rows"]["End2End"])
     assert "asked_percent" in table["rows"]["SceneText-Ask-BERT"]
     assert (out / "table1.md").read_text().count("| SceneText") == 8
+    assert "A perfect asker reaches" in (out / "table1.md").read_text()
+    assert (out / "ask_curve.png").read_bytes()[:4] == b"\x89PNG"
+    assert set(table["ask_policy_curves"]) == {"committed signal", "perfect asker"}
     ask = json.loads((out / "ask.json").read_text())
     assert {"signal", "threshold"} <= set(ask) and set(table["ask_operating_points"]) == set(SIGNALS)
     assert ask["graphs"] == table["ask_policy"]["graphs"] == list(default_ask_policy().graphs)
@@ -114,3 +117,13 @@ def test_a_malformed_asking_point_is_an_error_naming_the_file_not_a_robot_that_n
                                        str(tmp_path / "t1"), "--quiet"])
     assert result.exit_code == 1 and "not an asking point" in result.output
     assert not (tmp_path / "t1" / "table1.json").exists()
+
+
+def test_a_perfect_asker_asks_first_the_scenes_only_the_person_gets_right():
+    # confidences mislead: the one scene the correction saves is the robot's most confident
+    scenes = [outcome(0.9, False, True), outcome(0.1, True, True), outcome(0.2, True, False), outcome(0.3, True, True)]
+    curves = policy_curves(scenes, "grasp")
+    perfect = {round(p["asked_percent"]): p["R@1"] for p in curves["perfect asker"]}
+    own = {round(p["asked_percent"]): p["R@1"] for p in curves["committed signal"]}
+    assert perfect[0] == own[0] == 75.0 and perfect[25] == 100.0
+    assert own[25] == 75.0 and own[50] == 50.0 and own[100] == 75.0

@@ -96,13 +96,14 @@ def table1_command(data_root: Path, split: str, protocol: str, out: Path, seed: 
                    force: bool, quiet: bool, own_encoder: bool, own_box: bool, no_self_check: bool,
                    intervention_rate: float,
                    ask_signal: str | None, ask_threshold: float | None, ask_graphs: tuple[str, ...]) -> None:
-    """Every pipeline of the paper's Table 1 (and the asking robot) on one split: OUT/table1.md and .json;
-    on val also OUT/ask.json, the asking robot's operating point."""
+    """Every pipeline of the paper's Table 1 (and the asking robot) on one split: OUT/table1.md and .json,
+    the asking robot's curve OUT/ask_curve.png; on val also OUT/ask.json, the asking robot's operating point."""
     from hitlgrasp.data.vmrd import DatasetError
     from hitlgrasp.engine.checkpoint import CheckpointError
+    from hitlgrasp.experiments.plots import plot_ask_curve
     from hitlgrasp.experiments.table1 import markdown, outcomes, table
 
-    names = ("table1.md", "table1.json") + (("ask.json",) if split == "val" else ())
+    names = ("table1.md", "table1.json", "ask_curve.png") + (("ask.json",) if split == "val" else ())
     targets = prepare_out(out, names, force)
     try:
         default = default_ask_policy()
@@ -118,10 +119,11 @@ def table1_command(data_root: Path, split: str, protocol: str, out: Path, seed: 
     result |= {"split": split, "data": str(data_root), "seed": seed, "self_check": asdict(planner.self_check)}
     targets[0].write_text(markdown(result))
     targets[1].write_text(json.dumps(result, indent=1))
+    plot_ask_curve(result, targets[2])
     if split == "val":
         best = result["ask_best_policy"]
         point = result["ask_operating_points"][best["signal"]]
-        targets[2].write_text(json.dumps({
+        targets[3].write_text(json.dumps({
             "signal": best["signal"], "threshold": best["threshold"], "graphs": list(policy.graphs),
             "chosen_on": f"{data_root} val", "asked_percent": point["asked_percent"], "R@1": point["R@1"],
             "full_intervention_R@1": result["rows"]["SceneText-Interv-BERT"]["R@1"]}, indent=1))
@@ -138,7 +140,8 @@ def curve_command(data_root: Path, split: str, protocol: str, out: Path, seed: i
     OUT/intervention_curve.md, .json and .png."""
     from hitlgrasp.data.vmrd import DatasetError
     from hitlgrasp.engine.checkpoint import CheckpointError
-    from hitlgrasp.experiments.intervention_curve import curve_markdown, intervention_curve, plot_curve
+    from hitlgrasp.experiments.intervention_curve import curve_markdown, intervention_curve
+    from hitlgrasp.experiments.plots import plot_intervention_curve
 
     md, js, png = prepare_out(out, ("intervention_curve.md", "intervention_curve.json", "intervention_curve.png"),
                               force)
@@ -151,5 +154,5 @@ def curve_command(data_root: Path, split: str, protocol: str, out: Path, seed: i
         fail(str(err))
     md.write_text(curve_markdown(result))
     js.write_text(json.dumps(result, indent=1))
-    plot_curve(result, png)
+    plot_intervention_curve(result, png)
     click.echo(curve_markdown(result))

@@ -65,23 +65,3 @@ def curve_markdown(result: dict) -> str:
         lines.append(f"| {row['rate']:.0%} | {row['SceneText-BERT']:.1f} | {row['SceneText-Interv-BERT']:.1f} | "
                      f"{row['corrected_percent']:.1f}% |")
     return "\n".join(lines) + "\n"
-
-
-def plot_curve(result: dict, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    rates = [100 * r["rate"] for r in result["rows"]]
-    figure, axes = plt.subplots(figsize=(5, 3.5), dpi=120)
-    for name, marker in (("SceneText-BERT", "o"), ("SceneText-Interv-BERT", "s")):
-        axes.plot(rates, [r[name] for r in result["rows"]], marker=marker, label=name)
-    axes.set_xlabel("intervention rate (%)")
-    axes.set_ylabel(f"F1@{result['k']} (%)")
-    axes.set_xticks(rates)
-    axes.grid(alpha=0.3)
-    axes.legend()
-    figure.tight_layout()
-    figure.savefig(path)
-    plt.close(figure)

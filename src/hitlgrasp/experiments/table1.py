@@ -137,6 +137,15 @@ def curve_of(confidence: list[float], own: list[bool], fixed: list[bool], steps:
     return curve
 
 
+def policy_curves(outcomes_: list[SceneOutcome], signal: str) -> dict[str, list[dict[str, float]]]:
+    """In 1% steps: the curve of the asking robot's own signal, and a perfect asker's, which asks first the scenes
+    where only the person's correction succeeds (how far the signal is from the best any signal could do)."""
+    own, fixed = hits_at_1(outcomes_, "SceneText-BERT"), hits_at_1(outcomes_, "SceneText-Interv-BERT")
+    perfect = [0.0 if f and not o else 1.0 for o, f in zip(own, fixed)]
+    return {"committed signal": ask_curve(outcomes_, signal, steps=100),
+            "perfect asker": curve_of(perfect, own, fixed, steps=100)}
+
+
 def operating_point(curve: list[dict[str, float]], full: float, tolerance: float = 1.0) -> dict[str, float]:
     """The point that asks least while staying within ``tolerance`` points of R@1 with full intervention."""
     good = [p for p in curve if p["R@1"] >= full - tolerance]
@@ -184,6 +193,7 @@ def table(outcomes_: list[SceneOutcome], protocol: str, rate: float, policy: Ask
             "ask_policy": {"signal": policy.signal, "threshold": policy.threshold, "graphs": list(policy.graphs)},
             "rows": rows,
             "ask_curves": curves, "ask_operating_points": points,
+            "ask_policy_curves": policy_curves(outcomes_, policy.signal),
             "ask_best_policy": {"signal": chosen.signal, "threshold": chosen.threshold}, "scenes_detail": per_scene}
 
 
@@ -210,4 +220,11 @@ def markdown(result: dict) -> str:
               f"{best['signal']} confidence and asks {point['asked_percent']:.1f}% (R@1 {point['R@1']:.1f}, "
               f"threshold {point['threshold']:.4g}); by signal: "
               + ", ".join(f"{k} {v['asked_percent']:.0f}%" for k, v in result["ask_operating_points"].items()) + "."]
+    curve = {round(p["asked_percent"]): p["R@1"] for p in result["ask_policy_curves"]["committed signal"]}
+    perfect_curve = result["ask_policy_curves"]["perfect asker"]
+    top = max(p["R@1"] for p in perfect_curve)
+    perfect = next(p for p in perfect_curve if p["R@1"] == top)
+    lines += ["", f"R@1 asking the least confident by {policy['signal']} first (ask_curve.png): "
+              + ", ".join(f"{q}% {curve[q]:.1f}" for q in (0, 10, 20, 25, 30, 50, 100) if q in curve)
+              + f". A perfect asker reaches its best, {top:.1f}, asking {perfect['asked_percent']:.0f}%."]
     return "\n".join(lines) + "\n"
