@@ -45,11 +45,11 @@ def plot_ask_curve(result: dict, path: Path) -> None:
     curves = result["ask_policy_curves"]
     full = result["rows"]["SceneText-Interv-BERT"]["R@1"]
     ask = result["rows"]["SceneText-Ask-BERT"]
+    labels = {"committed signal": f"{result['ask_policy']['signal']} (asking the least confident first)",
+              "perfect asker": "perfect asker"}
     with figure_to(path) as axes:
-        for name, style in (("committed signal", "-"), ("perfect asker", ":")):
-            axes.plot([p["asked_percent"] for p in curves[name]], [p["R@1"] for p in curves[name]], style,
-                      label=f"{result['ask_policy']['signal']} (asking the least confident first)"
-                      if name == "committed signal" else name)
+        for (name, label), style in zip(labels.items(), ("-", ":")):
+            axes.plot([p["asked_percent"] for p in curves[name]], [p["R@1"] for p in curves[name]], style, label=label)
         axes.axhline(full, color="grey", lw=0.8, label=f"SceneText-Interv-BERT {full:.1f}")
         axes.axhline(full - 1, color="grey", lw=0.8, ls="--", label="1 point below it")
         axes.plot([ask["asked_percent"]], [ask["R@1"]], "o", color="black",
