@@ -7,7 +7,15 @@ from click.testing import CliRunner
 
 from hitlgrasp.cli import main
 from hitlgrasp.commands.experiment import default_ask_policy
-from hitlgrasp.experiments.table1 import ROWS, SceneOutcome, ask_curve, curve_of, operating_point, policy_curves
+from hitlgrasp.experiments.table1 import (
+    ROWS,
+    SceneOutcome,
+    ask_curve,
+    curve_of,
+    hits_at_1,
+    operating_point,
+    policy_curves,
+)
 from hitlgrasp.models.grasp_detector.model import GraspPrediction
 from hitlgrasp.pipelines.ask import SIGNALS
 from hitlgrasp.pipelines.planner import Plan
@@ -122,7 +130,8 @@ def test_a_malformed_asking_point_is_an_error_naming_the_file_not_a_robot_that_n
 def test_a_perfect_asker_asks_first_the_scenes_only_the_person_gets_right():
     # confidences mislead: the one scene the correction saves is the robot's most confident
     scenes = [outcome(0.9, False, True), outcome(0.1, True, True), outcome(0.2, True, False), outcome(0.3, True, True)]
-    curves = policy_curves(scenes, "grasp")
+    own, fixed = hits_at_1(scenes, "SceneText-BERT"), hits_at_1(scenes, "SceneText-Interv-BERT")
+    curves = policy_curves([o.plans["SceneText-BERT"].signal("grasp") for o in scenes], own, fixed)
     perfect = {round(p["asked_percent"]): p["R@1"] for p in curves["perfect asker"]}
     own = {round(p["asked_percent"]): p["R@1"] for p in curves["committed signal"]}
     assert perfect[0] == own[0] == 75.0 and perfect[25] == 100.0

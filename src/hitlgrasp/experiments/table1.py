@@ -137,12 +137,12 @@ def curve_of(confidence: list[float], own: list[bool], fixed: list[bool], steps:
     return curve
 
 
-def policy_curves(outcomes_: list[SceneOutcome], signal: str) -> dict[str, list[dict[str, float]]]:
-    """In 1% steps: the curve of the asking robot's own signal, and a perfect asker's, which asks first the scenes
-    where only the person's correction succeeds (how far the signal is from the best any signal could do)."""
-    own, fixed = hits_at_1(outcomes_, "SceneText-BERT"), hits_at_1(outcomes_, "SceneText-Interv-BERT")
+def policy_curves(confidence: list[float], own: list[bool], fixed: list[bool]) -> dict[str, list[dict[str, float]]]:
+    """In 1% steps, from each scene's confidence and outcomes (as :func:`curve_of` reads them): the curve of the
+    asking robot's own signal, and a perfect asker's, which asks first the scenes where only the person's
+    correction succeeds (how far the signal is from the best any signal could do)."""
     perfect = [0.0 if f and not o else 1.0 for o, f in zip(own, fixed)]
-    return {"committed signal": ask_curve(outcomes_, signal, steps=100),
+    return {"committed signal": curve_of(confidence, own, fixed, steps=100),
             "perfect asker": curve_of(perfect, own, fixed, steps=100)}
 
 
@@ -193,7 +193,8 @@ def table(outcomes_: list[SceneOutcome], protocol: str, rate: float, policy: Ask
             "ask_policy": {"signal": policy.signal, "threshold": policy.threshold, "graphs": list(policy.graphs)},
             "rows": rows,
             "ask_curves": curves, "ask_operating_points": points,
-            "ask_policy_curves": policy_curves(outcomes_, policy.signal),
+            "ask_policy_curves": policy_curves([o.plans["SceneText-BERT"].signal(policy.signal) for o in outcomes_],
+                                               own_hits, fixed_hits),
             "ask_best_policy": {"signal": chosen.signal, "threshold": chosen.threshold}, "scenes_detail": per_scene}
 
 
