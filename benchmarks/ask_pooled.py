@@ -24,7 +24,7 @@ from hitlgrasp.pipelines.planner import signal_value
 def signal_of(scene: dict, name: str) -> float:
     """A scene's confidence by one signal, as ``Plan.signal`` computes it."""
     return signal_value(name, scene["caption_score"], scene["grounding_score"], scene["grasp_score"],
-                        scene["graph_score"])
+                        scene["graph_score"], scene["covered_score"])
 
 
 def main() -> None:
@@ -45,7 +45,7 @@ def main() -> None:
     print(f"{len(scenes)} scenes; SceneText-BERT R@1 {100.0 * sum(own) / len(own):.2f}, with every wrong "
           f"explanation corrected {full:.2f}")
     for name, point in points.items():
-        print(f"  {name:12s} asks {point['asked_percent']:5.1f}% for R@1 {point['R@1']:.2f} "
+        print(f"  {name:17s} asks {point['asked_percent']:5.1f}% for R@1 {point['R@1']:.2f} "
               f"(threshold {point['threshold']:.4f})")
     policy = best_policy(points)
     point = points[policy.signal]

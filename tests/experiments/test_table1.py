@@ -40,6 +40,7 @@ def test_table1_writes_every_row_and_refuses_to_overwrite(tmp_path: Path, monkey
     assert set(table["ask_policy_curves"]) == {"committed signal", "perfect asker"}
     ask = json.loads((out / "ask.json").read_text())
     assert {"signal", "threshold"} <= set(ask) and set(table["ask_operating_points"]) == set(SIGNALS)
+    assert all(0.0 <= s["covered_score"] <= 1.0 for s in table["scenes_detail"])  # for every signal, offline
     assert ask["graphs"] == table["ask_policy"]["graphs"] == list(default_ask_policy().graphs)
     check = load_self_check()
     assert table["self_check"] == {"beams": check.beams, "threshold": check.threshold, "graphs": list(check.graphs)}

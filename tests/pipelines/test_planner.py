@@ -2,6 +2,7 @@
 
 import pytest
 import torch
+from torchvision.ops import box_iou
 
 from hitlgrasp.data.records import SceneRecords
 from hitlgrasp.pipelines.ask import AskPolicy
@@ -106,7 +107,7 @@ def test_the_committed_grounding_chooses_its_box_among_the_explainers_regions(pl
 def test_the_graph_signal_reads_the_scene_graphs_graspability_of_the_chosen_object(planner):
     record = SceneRecords(SAMPLE_SIM, "test")[0]
     scene = planner.features(record.load_image())
-    boxes, probs = planner.graph_nodes(scene)
+    boxes, probs, _ = planner.graph_nodes(scene)
     graph = planner.scene_graph(scene)
     best = int(probs.argmax())
     assert graph.box == boxes[best].tolist()
@@ -118,6 +119,15 @@ def test_the_graph_signal_reads_the_scene_graphs_graspability_of_the_chosen_obje
     assert asked.asked and asked.confidence == pytest.approx(planner.graph_score(scene, own.box))
     both = planner.ask(scene, lambda e: None, AskPolicy("grasp_graph", 1.01))
     assert both.confidence == pytest.approx(own.top_grasp_score * planner.graph_score(scene, own.box))
+    assert both.covered_score is None  # a signal that does not read it leaves it out
+    clear = planner.ask(scene, lambda e: None, AskPolicy("grasp_graph_clear", 1.01))
+    covered = planner.covered_score(scene, own.box)
+    overlap = box_iou(torch.tensor([own.box]), boxes)[0]
+    node = int(overlap.argmax())
+    assert overlap[node] >= 0.5  # the graph sees the chosen object: its node's figure is the plan's
+    assert covered == pytest.approx(float(planner.graph_nodes(scene).covered[node])) and 0.0 <= covered <= 1.0
+    assert clear.confidence == pytest.approx(both.confidence * (1.0 - covered))
+    assert planner.covered_score(scene, None) == planner.covered_score(scene, [0.0, 0.0, 1.0, 1.0]) == 0.0
 
 
 def test_the_asking_robot_averages_the_graspability_of_its_scene_graphs(planner):

@@ -84,7 +84,7 @@ def scene_plans(planner: Planner, record: SceneRecord, rate: float, seed: int, p
              "SceneText-Ask-BERT": planner.ask(scene, SimulatedHuman(record, 1.0, seed, "human"), policy)}
     own = plans["SceneText-BERT"]
     own.extra["right"] = human.is_wrong(own.explanation or "") is False
-    own.graph_score = planner.graph_score(scene, own.box, planner.asking_graphs(policy))
+    planner.check_with_graphs(scene, own, policy, every=True)
     return plans
 
 
@@ -183,6 +183,7 @@ def table(outcomes_: list[SceneOutcome], protocol: str, rate: float, policy: Ask
                   "grounding_score": o.plans["SceneText-BERT"].grounding_score,
                   "grasp_score": o.plans["SceneText-BERT"].top_grasp_score,
                   "graph_score": o.plans["SceneText-BERT"].graph_score,
+                  "covered_score": o.plans["SceneText-BERT"].covered_score,
                   "explanation_right": o.plans["SceneText-BERT"].extra.get("right", False),
                   "R@1_own": own, "R@1_corrected": fixed} for o, own, fixed in zip(outcomes_, own_hits, fixed_hits)]
     wrong = sum(not o.plans["SceneText-BERT"].extra.get("right", False) for o in outcomes_)

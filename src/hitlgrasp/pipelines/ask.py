@@ -6,9 +6,11 @@ from dataclasses import dataclass
 
 # what the asking robot may read as its confidence: the caption's probability, the grounding score, K-GPN's
 # best grasp score, their product, how graspable the scene graph finds the object it is about to pick, or
-# that graspability times the best grasp score (is the object free, and can K-GPN hold it)
-SIGNALS = ("product", "caption", "grounding", "grasp", "graph", "grasp_graph")
-GRAPH_SIGNALS = ("graph", "grasp_graph")  # the signals that need the scene graph's check of the plan
+# that graspability times the best grasp score (is the object free, and can K-GPN hold it), or that times the
+# chance that nothing lies on the object by the graph's own edges (a second, more direct reading of "free")
+SIGNALS = ("product", "caption", "grounding", "grasp", "graph", "grasp_graph", "grasp_graph_clear")
+GRAPH_SIGNALS = ("graph", "grasp_graph", "grasp_graph_clear")  # the signals that read the graphs' graspability
+COVER_SIGNALS = ("grasp_graph_clear",)  # and those that read what lies on the object
 
 
 @dataclass(frozen=True)

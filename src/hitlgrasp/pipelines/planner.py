@@ -26,9 +26,9 @@ import torch
 from hitlgrasp.models.grasp_detector.model import GraspPrediction
 from hitlgrasp.models.grounding.inference import grounding_threshold
 from hitlgrasp.models.grounding.region_choice import RegionTable
-from hitlgrasp.models.scene_graph.inference import graspability_of, graspable_nodes
+from hitlgrasp.models.scene_graph.inference import GraphNodes, graspability_of, graspable_nodes
 from hitlgrasp.paths import WEIGHTS
-from hitlgrasp.pipelines.ask import GRAPH_SIGNALS, AskPolicy
+from hitlgrasp.pipelines.ask import COVER_SIGNALS, GRAPH_SIGNALS, AskPolicy
 from hitlgrasp.pipelines.features import SceneFeatures
 from hitlgrasp.pipelines.parts import Parts
 from hitlgrasp.pipelines.self_check import SelfCheck, load_self_check
@@ -60,6 +60,7 @@ class Plan:
     corrected: bool = False  # the person corrected it
     confidence: float | None = None  # the asking robot's confidence in its own plan
     graph_score: float | None = None  # how graspable the scene graph finds the object at k (when asked for)
+    covered_score: float | None = None  # how likely the scene graph finds it that something lies on it (same)
     dropped_explanation: str | None = None  # the robot's first explanation, where its self-check said another
     extra: dict = field(default_factory=dict)
 
@@ -70,7 +71,7 @@ class Plan:
     def signal(self, name: str) -> float:
         """The plan's confidence as one of :data:`SIGNALS` says it."""
         return signal_value(name, self.explanation_score, self.grounding_score, self.top_grasp_score,
-                            self.graph_score)
+                            self.graph_score, self.covered_score)
 
 
 class Planner:
@@ -124,31 +125,51 @@ class Planner:
     def end2end(self, scene: SceneFeatures) -> Plan:
         return Plan("End2End", self.grasps(scene, None, with_k=False))
 
-    def graph_nodes(self, scene: SceneFeatures, stem: Path | None = None) -> tuple[torch.Tensor, torch.Tensor]:
-        """The nodes of the scene graph of ``stem`` (default: the pipelines' own) as boxes in image pixels and
-        graspability, computed once per image and file."""
+    def graph_nodes(self, scene: SceneFeatures, stem: Path | None = None) -> GraphNodes:
+        """The nodes of the scene graph of ``stem`` (default: the pipelines' own), boxes in image pixels,
+        computed once per image and file."""
         stem = Path(self.parts.scene_graph if stem is None else stem).resolve()
 
-        def make() -> tuple[torch.Tensor, torch.Tensor]:
+        def make() -> GraphNodes:
             c = self.parts.explainer().detector.config
-            boxes, probs = graspable_nodes(self.parts.scene_graph_model(stem), scene.regions(), c.width, c.height)
+            found = graspable_nodes(self.parts.scene_graph_model(stem), scene.regions(), c.width, c.height)
             sx, sy = scene.image.width / c.width, scene.image.height / c.height
-            return boxes * torch.tensor([sx, sy, sx, sy]), probs
+            return found._replace(boxes=found.boxes * torch.tensor([sx, sy, sx, sy]))
 
         return scene.memo(("graph-nodes", str(stem)), make)
 
     def graph_score(self, scene: SceneFeatures, box: Box | None, stems: Sequence[Path | None] = (None,)) -> float:
         """How graspable the scene graphs of ``stems`` find the object at ``box``, averaged (0 without a box)."""
+        return self._node_mean(scene, box, stems, "graspable")
+
+    def covered_score(self, scene: SceneFeatures, box: Box | None, stems: Sequence[Path | None] = (None,)
+                      ) -> float:
+        """How likely the scene graphs of ``stems`` find it that something lies on the object at ``box``,
+        averaged (0 without a box, or where a graph has no node there)."""
+        return self._node_mean(scene, box, stems, "covered")
+
+    def _node_mean(self, scene: SceneFeatures, box: Box | None, stems: Sequence[Path | None], figure: str
+                   ) -> float:
         if box is None:
             return 0.0
-        return sum(graspability_of(*self.graph_nodes(scene, stem), box) for stem in stems) / len(stems)
+        return sum(graspability_of(nodes.boxes, getattr(nodes, figure), box)
+                   for nodes in (self.graph_nodes(scene, stem) for stem in stems)) / len(stems)
 
     def asking_graphs(self, policy: AskPolicy) -> tuple[Path | None, ...]:
         """The scene-graph files whose graspability ``policy``'s graph signals average."""
         return graph_stems(policy.graphs)
 
+    def check_with_graphs(self, scene: SceneFeatures, plan: Plan, policy: AskPolicy, every: bool = False) -> None:
+        """Fill in the plan's scene-graph figures that ``policy``'s signal reads (``every``: both, as Table 1
+        keeps them per scene)."""
+        stems = self.asking_graphs(policy)
+        if every or policy.signal in GRAPH_SIGNALS:
+            plan.graph_score = self.graph_score(scene, plan.box, stems)
+        if every or policy.signal in COVER_SIGNALS:
+            plan.covered_score = self.covered_score(scene, plan.box, stems)
+
     def scene_graph(self, scene: SceneFeatures) -> Plan:
-        boxes, probs = self.graph_nodes(scene)
+        boxes, probs, _ = self.graph_nodes(scene)
         if not len(boxes):
             return Plan("SceneGraph-Rep", self.grasps(scene, None), found=False)
         best = int(probs.argmax())
@@ -211,8 +232,7 @@ class Planner:
         threshold; the plan's ``confidence`` is that signal."""
         own = self.scene_text(scene, encoder)
         name = f"SceneText-Ask-{encoder_name(encoder)}"
-        if policy.signal in GRAPH_SIGNALS:
-            own.graph_score = self.graph_score(scene, own.box, self.asking_graphs(policy))
+        self.check_with_graphs(scene, own, policy)
         confidence = own.signal(policy.signal)
         if confidence >= policy.threshold:
             return replace(own, pipeline=name, confidence=confidence)
@@ -221,11 +241,12 @@ class Planner:
 
 
 def signal_value(name: str, caption: float | None, grounding: float | None, grasp: float | None,
-                 graph: float | None) -> float:
+                 graph: float | None, covered: float | None = None) -> float:
     """One of :data:`SIGNALS` from a plan's scores (a missing score counts as 0)."""
-    caption, grounding, grasp, graph = caption or 0.0, grounding or 0.0, grasp or 0.0, graph or 0.0
+    caption, grounding, grasp, graph, covered = caption or 0.0, grounding or 0.0, grasp or 0.0, graph or 0.0, \
+        covered or 0.0
     return {"product": caption * grounding * grasp, "caption": caption, "grounding": grounding, "grasp": grasp,
-            "graph": graph, "grasp_graph": grasp * graph}[name]
+            "graph": graph, "grasp_graph": grasp * graph, "grasp_graph_clear": grasp * graph * (1.0 - covered)}[name]
 
 
 def graph_stems(names: Sequence[str]) -> tuple[Path | None, ...]:

@@ -12,7 +12,8 @@ from hitlgrasp.data.records import SceneRecords
 from hitlgrasp.evaluation.scene_graph_eval import ImageGraph, chosen_is_free, scene_graph_metrics, triple_recall
 from hitlgrasp.models.region_detector.model import Regions
 from hitlgrasp.models.scene_graph.config import PREDICATES, SceneGraphConfig, SceneGraphRunConfig
-from hitlgrasp.models.scene_graph.model import SceneGraphModel, all_pairs
+from hitlgrasp.models.scene_graph.inference import covered_probability
+from hitlgrasp.models.scene_graph.model import GraphOutput, SceneGraphModel, all_pairs
 from hitlgrasp.models.scene_graph.registration import training
 from hitlgrasp.models.scene_graph.samples import graph_sample, object_boxes
 from hitlgrasp.structures.scene import CLASSES
@@ -58,6 +59,21 @@ def test_message_passing_gives_one_predicate_per_ordered_pair_and_one_score_per_
     assert model.rgcn[0].weight.grad is not None and model.node_gru.weight_ih.grad.abs().sum() > 0
     single = model(torch.randn(1, 10), boxes[:1])
     assert single.predicate_logits.shape == (0, len(PREDICATES)) and single.graspable_logits.shape == (1,)
+
+
+def test_a_node_is_covered_by_its_likeliest_edge_saying_another_node_lies_on_it():
+    on, under, left = (PREDICATES.index(p) for p in ("on", "under", "left"))
+    subjects, objects = all_pairs(3)  # (0,1) (0,2) (1,0) (1,2) (2,0) (2,1)
+    logits = torch.full((6, len(PREDICATES)), -20.0)
+    logits[:, left] = 20.0
+    logits[0, on] = 20.0  # node 0 on node 1, as sure as "left": p(on) = 0.5
+    logits[5, under] = 40.0  # node 2 under node 1: something lies on node 2
+    out = GraphOutput(subjects, objects, logits, torch.zeros(3))
+    covered = covered_probability(out, 3)
+    assert covered[1] == pytest.approx(0.5) and covered[2] == pytest.approx(1.0) and covered[0] < 1e-6
+    lone = GraphOutput(torch.zeros(0, dtype=torch.long), torch.zeros(0, dtype=torch.long),
+                       torch.zeros(0, len(PREDICATES)), torch.zeros(1))
+    assert covered_probability(lone, 1).tolist() == [0.0]
 
 
 def test_recall_counts_true_triples_among_the_best_and_node_accuracy_the_chosen_box():

@@ -1,36 +1,60 @@
-"""The scene graph's reading of one image: each node's box and graspability (the baseline picks the most
-graspable), and how graspable it finds the object at a given box (the asking robot's check of its own plan)."""
+"""The scene graph's reading of one image: each node's box, graspability (the baseline picks the most
+graspable) and how likely something lies on it, and those figures for the object at a given box (the asking
+robot's check of its own plan)."""
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import torch
+import torch.nn.functional as F
 from torchvision.ops import box_iou
 
 from hitlgrasp.models.few_threads import few_threads
 from hitlgrasp.models.region_detector.inputs import region_inputs
 from hitlgrasp.models.region_detector.model import Regions
-from hitlgrasp.models.scene_graph.model import SceneGraphModel
+from hitlgrasp.models.scene_graph.config import PREDICATES
+from hitlgrasp.models.scene_graph.model import GraphOutput, SceneGraphModel
 from hitlgrasp.models.scene_graph.samples import nodes
+
+ON, UNDER = PREDICATES.index("on"), PREDICATES.index("under")
+
+
+class GraphNodes(NamedTuple):
+    """One image's scene-graph nodes: boxes (N, 4), graspability (N,), and ``covered`` (N,), the graph's
+    likeliest edge saying another node lies on this one."""
+
+    boxes: torch.Tensor
+    graspable: torch.Tensor
+    covered: torch.Tensor
+
+
+def covered_probability(out: GraphOutput, count: int) -> torch.Tensor:
+    """(count,) for each node the highest probability the graph gives an edge "another node on it" (the edge
+    (other, node) named "on", or (node, other) named "under"); 0 for a lone node."""
+    p = F.softmax(out.predicate_logits, 1)
+    covered = torch.zeros(count)
+    covered = covered.scatter_reduce(0, out.objects, p[:, ON], "amax")
+    return covered.scatter_reduce(0, out.subjects, p[:, UNDER], "amax")
 
 
 @torch.no_grad()
-def graspable_nodes(model: SceneGraphModel, regions: Regions, width: int, height: int
-                    ) -> tuple[torch.Tensor, torch.Tensor]:
-    """The scene graph's nodes of a ``width`` x ``height`` image's regions: their boxes (N, 4) in the
-    regions' pixels and their graspability probabilities (N,)."""
+def graspable_nodes(model: SceneGraphModel, regions: Regions, width: int, height: int) -> GraphNodes:
+    """The scene graph's nodes of a ``width`` x ``height`` image's regions, boxes in the regions' pixels."""
     keep = nodes(regions, model.config)
     if not len(keep):
-        return torch.zeros(0, 4), torch.zeros(0)
+        return GraphNodes(torch.zeros(0, 4), torch.zeros(0), torch.zeros(0))
     kept = Regions(regions.boxes[keep].float(), regions.labels[keep], regions.scores[keep], regions.features[keep])
     scale = torch.tensor([width, height, width, height], dtype=torch.float32)
     with few_threads():  # a graph of some twenty nodes: small operations, faster on one thread
         out = model(region_inputs(kept, width, height, True), kept.boxes / scale)
-    return kept.boxes, torch.sigmoid(out.graspable_logits)
+    return GraphNodes(kept.boxes, torch.sigmoid(out.graspable_logits), covered_probability(out, len(keep)))
 
 
 def graspability_of(boxes: torch.Tensor, probs: torch.Tensor, box: list[float], min_iou: float = 0.5) -> float:
-    """The graspability of the node that best overlaps ``box`` (same pixels); 0 when none overlaps it by
-    ``min_iou``: the scene graph does not see the object there, so it cannot vouch for it."""
+    """The graspability (or another per-node figure in ``probs``) of the node that best overlaps ``box`` (same
+    pixels); 0 when none overlaps it by ``min_iou``: the scene graph does not see the object there, so it cannot
+    vouch for it."""
     if not len(boxes):
         return 0.0
     overlap = box_iou(torch.tensor([box], dtype=torch.float32), boxes.float())[0]
