@@ -62,8 +62,9 @@ def collect(data: Path, split: str, out: Path, graphs: tuple[str, ...], beams: i
             for caption in scene.captions()[:beams]:
                 plan = planner.replan(scene, caption.text, "bert")
                 each = {name: planner.graph_score(scene, plan.box, (stem,)) for name, stem in zip(graphs, stems)}
+                covered = {name: planner.covered_score(scene, plan.box, (stem,)) for name, stem in zip(graphs, stems)}
                 rows.append({"text": caption.text, "graph": planner.graph_score(scene, plan.box, stems),
-                             "graph_by_file": each, "hit": top_right(plan, query.truths),
+                             "graph_by_file": each, "covered_by_file": covered, "hit": top_right(plan, query.truths),
                              "wrong": person.is_wrong(caption.text)})
             correction = person.correction()
             corrected = (top_right(planner.replan(scene, correction.text, "bert"), query.truths)

@@ -5,6 +5,8 @@ from pathlib import Path
 from click.testing import CliRunner
 
 from hitlgrasp.cli import main
+from hitlgrasp.commands.experiment import default_ask_policy
+from hitlgrasp.pipelines.ask import SIGNAL_WORDS, SIGNALS
 
 
 def test_demo_explains_asks_grounds_and_grasps_three_scenes(tmp_path: Path, monkeypatch):
@@ -16,4 +18,7 @@ def test_demo_explains_asks_grounds_and_grasps_three_scenes(tmp_path: Path, monk
     assert result.output.count("grounding (bert)") == scenes
     assert result.output.count("and asks\n") + result.output.count("and goes on\n") == scenes
     assert "the person types" in result.output
+    words = SIGNAL_WORDS[default_ask_policy().signal]
+    assert result.output.count(f", {words}") == scenes  # why it asked or went on, in words, in every scene
+    assert set(SIGNAL_WORDS) == set(SIGNALS)  # whichever signal a setting names
     assert len(list(tmp_path.glob("sim_*.png"))) == scenes

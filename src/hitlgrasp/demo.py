@@ -21,7 +21,7 @@ from hitlgrasp.data.records import SceneRecord, SceneRecords
 from hitlgrasp.data.validate import validate_root
 from hitlgrasp.evaluation.caption_eval import judge
 from hitlgrasp.paths import SAMPLES
-from hitlgrasp.pipelines.ask import AskPolicy
+from hitlgrasp.pipelines.ask import SIGNAL_WORDS, AskPolicy
 from hitlgrasp.pipelines.planner import Plan, Planner
 from hitlgrasp.pipelines.simulated_human import SimulatedHuman
 from hitlgrasp.structures.grasp import matches_any
@@ -57,11 +57,12 @@ def run_scene(planner: Planner, record: SceneRecord, policy: AskPolicy, out: Pat
                    f"graspability {own.graph_score:.2f})")
     plan = planner.ask(scene, person, policy)
     if plan.asked:
-        click.echo(f"  the robot is unsure ({policy.signal} confidence {plan.confidence:.4f} below "
+        click.echo(f"  the robot is unsure (confidence {plan.confidence:.4f}, {SIGNAL_WORDS[policy.signal]}, below "
                    f"{policy.threshold:.4f}) and asks")
         click.echo(f"  the person types: '{plan.sentence}'" if plan.corrected else "  the person agrees")
     else:
-        click.echo(f"  the robot is sure enough ({policy.signal} confidence {plan.confidence:.4f}) and goes on")
+        click.echo(f"  the robot is sure enough (confidence {plan.confidence:.4f}, {SIGNAL_WORDS[policy.signal]}) "
+                   "and goes on")
     if plan.box is None:
         click.echo(f"  grounding (bert): '{plan.sentence}' not found (score {plan.grounding_score:.2f}); no k")
     else:

@@ -11,6 +11,12 @@ from dataclasses import dataclass
 SIGNALS = ("product", "caption", "grounding", "grasp", "graph", "grasp_graph", "grasp_graph_clear")
 GRAPH_SIGNALS = ("graph", "grasp_graph", "grasp_graph_clear")  # the signals that read the graphs' graspability
 COVER_SIGNALS = ("grasp_graph_clear",)  # and those that read what lies on the object
+# each signal in words, for a person reading why the robot asked
+SIGNAL_WORDS = {"product": "caption probability x grounding score x grasp score", "caption": "caption probability",
+                "grounding": "grounding score", "grasp": "grasp score", "graph": "the scene graphs' graspability",
+                "grasp_graph": "grasp score x the scene graphs' graspability",
+                "grasp_graph_clear": "grasp score x the scene graphs' graspability x their chance that nothing "
+                                     "lies on it"}
 
 
 @dataclass(frozen=True)
