@@ -23,7 +23,7 @@ from hitlgrasp.evaluation.caption_eval import judge
 from hitlgrasp.models.captioner.region_check import backing, final_beams
 from hitlgrasp.models.region_detector.inputs import region_inputs
 from hitlgrasp.models.region_detector.model import Regions
-from hitlgrasp.models.scene_graph.inference import GraphNodes, graspability_of, graspable_nodes
+from hitlgrasp.models.scene_graph.inference import GraphNodes, graspable_nodes, node_figure_at
 from hitlgrasp.pipelines.parts import Parts
 
 WEIGHTS = (0.0, 0.5, 1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 20.0)
@@ -37,7 +37,7 @@ def backed_pairs(text: str, regions: Regions, min_score: float, graph: GraphNode
     that bears the sentence out (region_check.backing)."""
     found = backing(text, regions, min_score)
     return [(float(found.scores[s] * found.scores[o]),
-             graspability_of(graph.boxes, graph.graspable, found.boxes[s].tolist())) for s, o in found.pairs]
+             node_figure_at(graph.boxes, graph.graspable, found.boxes[s].tolist())) for s, o in found.pairs]
 
 
 def choose(beams: list[Beam], support_weight: float, g: float) -> int:

@@ -26,7 +26,7 @@ import torch
 from hitlgrasp.models.grasp_detector.model import GraspPrediction
 from hitlgrasp.models.grounding.inference import grounding_threshold
 from hitlgrasp.models.grounding.region_choice import RegionTable
-from hitlgrasp.models.scene_graph.inference import GraphNodes, graspability_of, graspable_nodes
+from hitlgrasp.models.scene_graph.inference import GraphNodes, graspable_nodes, node_figure_at
 from hitlgrasp.paths import WEIGHTS
 from hitlgrasp.pipelines.ask import COVER_SIGNALS, GRAPH_SIGNALS, AskPolicy
 from hitlgrasp.pipelines.features import SceneFeatures
@@ -152,7 +152,7 @@ class Planner:
                    ) -> float:
         if box is None:
             return 0.0
-        return sum(graspability_of(nodes.boxes, getattr(nodes, figure), box)
+        return sum(node_figure_at(nodes.boxes, getattr(nodes, figure), box)
                    for nodes in (self.graph_nodes(scene, stem) for stem in stems)) / len(stems)
 
     def asking_graphs(self, policy: AskPolicy) -> tuple[Path | None, ...]:
@@ -243,8 +243,7 @@ class Planner:
 def signal_value(name: str, caption: float | None, grounding: float | None, grasp: float | None,
                  graph: float | None, covered: float | None = None) -> float:
     """One of :data:`SIGNALS` from a plan's scores (a missing score counts as 0)."""
-    caption, grounding, grasp, graph, covered = caption or 0.0, grounding or 0.0, grasp or 0.0, graph or 0.0, \
-        covered or 0.0
+    caption, grounding, grasp, graph, covered = (v or 0.0 for v in (caption, grounding, grasp, graph, covered))
     return {"product": caption * grounding * grasp, "caption": caption, "grounding": grounding, "grasp": grasp,
             "graph": graph, "grasp_graph": grasp * graph, "grasp_graph_clear": grasp * graph * (1.0 - covered)}[name]
 

@@ -51,12 +51,12 @@ def graspable_nodes(model: SceneGraphModel, regions: Regions, width: int, height
     return GraphNodes(kept.boxes, torch.sigmoid(out.graspable_logits), covered_probability(out, len(keep)))
 
 
-def graspability_of(boxes: torch.Tensor, probs: torch.Tensor, box: list[float], min_iou: float = 0.5) -> float:
-    """The graspability (or another per-node figure in ``probs``) of the node that best overlaps ``box`` (same
-    pixels); 0 when none overlaps it by ``min_iou``: the scene graph does not see the object there, so it cannot
-    vouch for it."""
+def node_figure_at(boxes: torch.Tensor, figures: torch.Tensor, box: list[float], min_iou: float = 0.5) -> float:
+    """A per-node figure (graspability, or ``covered``) of the node that best overlaps ``box`` (same pixels); 0
+    when none overlaps it by ``min_iou``: the scene graph does not see the object there, so it cannot vouch for
+    it."""
     if not len(boxes):
         return 0.0
     overlap = box_iou(torch.tensor([box], dtype=torch.float32), boxes.float())[0]
     best = int(overlap.argmax())
-    return float(probs[best]) if float(overlap[best]) >= min_iou else 0.0
+    return float(figures[best]) if float(overlap[best]) >= min_iou else 0.0
