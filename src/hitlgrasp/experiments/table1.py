@@ -175,10 +175,11 @@ def table(outcomes_: list[SceneOutcome], protocol: str, rate: float, policy: Ask
             metrics["asked_percent"] = 100.0 * sum(p.asked for p in plans) / len(plans)
         rows[row] = {k: round(v, 2) for k, v in metrics.items()}
     full = rows["SceneText-Interv-BERT"]["R@1"]
-    curves = {signal: ask_curve(outcomes_, signal) for signal in SIGNALS}
+    own_hits, fixed_hits = hits_at_1(outcomes_, "SceneText-BERT"), hits_at_1(outcomes_, "SceneText-Interv-BERT")
+    curves = {signal: curve_of([o.plans["SceneText-BERT"].signal(signal) for o in outcomes_], own_hits, fixed_hits)
+              for signal in SIGNALS}  # as ask_curve draws them, each scene's hits counted once
     points = {signal: operating_point(curve, full) for signal, curve in curves.items()}
     chosen = best_policy(points)
-    own_hits, fixed_hits = hits_at_1(outcomes_, "SceneText-BERT"), hits_at_1(outcomes_, "SceneText-Interv-BERT")
     per_scene = [{"image_id": o.image_id, "caption_score": o.plans["SceneText-BERT"].explanation_score,
                   "grounding_score": o.plans["SceneText-BERT"].grounding_score,
                   "grasp_score": o.plans["SceneText-BERT"].top_grasp_score,
