@@ -6,7 +6,7 @@ from click.testing import CliRunner
 
 from hitlgrasp.cli import main
 from hitlgrasp.commands.experiment import default_ask_policy
-from hitlgrasp.pipelines.ask import SIGNAL_WORDS, SIGNALS
+from hitlgrasp.pipelines.ask import SIGNAL_WORDS
 
 
 def test_demo_explains_asks_grounds_and_grasps_three_scenes(tmp_path: Path, monkeypatch):
@@ -20,5 +20,4 @@ def test_demo_explains_asks_grounds_and_grasps_three_scenes(tmp_path: Path, monk
     assert "the person types" in result.output
     words = SIGNAL_WORDS[default_ask_policy().signal]
     assert result.output.count(f", {words}") == scenes  # why it asked or went on, in words, in every scene
-    assert set(SIGNAL_WORDS) == set(SIGNALS)  # whichever signal a setting names
     assert len(list(tmp_path.glob("sim_*.png"))) == scenes

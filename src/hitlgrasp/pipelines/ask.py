@@ -4,19 +4,19 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-# what the asking robot may read as its confidence: the caption's probability, the grounding score, K-GPN's
-# best grasp score, their product, how graspable the scene graph finds the object it is about to pick, or
-# that graspability times the best grasp score (is the object free, and can K-GPN hold it), or that times the
-# chance that nothing lies on the object by the graph's own edges (a second, more direct reading of "free")
-SIGNALS = ("product", "caption", "grounding", "grasp", "graph", "grasp_graph", "grasp_graph_clear")
-GRAPH_SIGNALS = ("graph", "grasp_graph", "grasp_graph_clear")  # the signals that read the graphs' graspability
-COVER_SIGNALS = ("grasp_graph_clear",)  # and those that read what lies on the object
-# each signal in words, for a person reading why the robot asked
+# what the asking robot may read as its confidence, in words for a person reading why it asked: the caption's
+# probability, the grounding score, K-GPN's best grasp score, their product, how graspable the scene graph finds
+# the object it is about to pick, that graspability times the best grasp score (is the object free, and can K-GPN
+# hold it), or that times the chance that nothing lies on the object by the graph's own edges (a second, more
+# direct reading of "free")
 SIGNAL_WORDS = {"product": "caption probability x grounding score x grasp score", "caption": "caption probability",
                 "grounding": "grounding score", "grasp": "grasp score", "graph": "the scene graphs' graspability",
                 "grasp_graph": "grasp score x the scene graphs' graspability",
                 "grasp_graph_clear": "grasp score x the scene graphs' graspability x their chance that nothing "
                                      "lies on it"}
+SIGNALS = tuple(SIGNAL_WORDS)
+GRAPH_SIGNALS = ("graph", "grasp_graph", "grasp_graph_clear")  # the signals that read the graphs' graspability
+COVER_SIGNALS = ("grasp_graph_clear",)  # and those that read what lies on the object
 
 
 @dataclass(frozen=True)
