@@ -38,6 +38,9 @@ def main() -> None:
     if len(graphs) > 1:
         raise SystemExit(f"the runs' graph signals read different scene graphs ({sorted(graphs)}): pool one stack's")
     scenes = [s for run in runs for s in run["scenes_detail"]]
+    old = [str(path) for path, run in zip(args.runs, runs) if "covered_score" not in run["scenes_detail"][0]]
+    if old:
+        raise SystemExit(f"{', '.join(old)} predate the covered signal (no covered_score per scene): run them again")
     own, fixed = [s["R@1_own"] for s in scenes], [s["R@1_corrected"] for s in scenes]
     full = 100.0 * sum(fixed) / len(fixed)
     points = {name: operating_point(curve_of([signal_of(s, name) for s in scenes], own, fixed, args.steps), full)
