@@ -7,7 +7,10 @@ points of the share asked from one set of scenes to another (docs/table1.md, twe
 ``scenes_detail`` holds every scene's signals and whether SceneText-BERT succeeds without and with the person;
 this pools them (runs of one stack on different scenes: val and a fresh seed's root) and chooses as
 ``hitlgrasp experiment table1 --split val`` does, on a finer curve (the share asked in steps of 1%, not 5%: the
-pooled scenes are many). ``--write`` writes the choice in ``configs/ask.json``'s form.
+pooled scenes are many). ``--tolerance`` (points, 1 by default) is how close to full intervention the point must
+come on the pooled scenes. A point chosen right at 1 point fell short on two of the four sets left out of the
+choice in turn (docs/table1.md, thirty-seventh and thirty-ninth sessions); a smaller one buys a margin for more
+scenes asked. The committed file keeps 1. ``--write`` writes the choice in ``configs/ask.json``'s form.
 """
 
 from __future__ import annotations
@@ -31,6 +34,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("runs", type=Path, nargs="+", help="table1.json files")
     parser.add_argument("--steps", type=int, default=100, help="points of the curve (100: 1%% steps)")
+    parser.add_argument("--tolerance", type=float, default=1.0,
+                        help="points of R@1 below full intervention the chosen point may be on the pooled scenes")
     parser.add_argument("--write", type=Path, help="write the chosen policy here (configs/ask.json's form)")
     args = parser.parse_args()
     runs = [json.loads(run.read_text()) for run in args.runs]
@@ -43,7 +48,8 @@ def main() -> None:
         raise SystemExit(f"{', '.join(old)} predate the covered signal (no covered_score per scene): run them again")
     own, fixed = [s["R@1_own"] for s in scenes], [s["R@1_corrected"] for s in scenes]
     full = 100.0 * sum(fixed) / len(fixed)
-    points = {name: operating_point(curve_of([signal_of(s, name) for s in scenes], own, fixed, args.steps), full)
+    points = {name: operating_point(curve_of([signal_of(s, name) for s in scenes], own, fixed, args.steps), full,
+                                    args.tolerance)
               for name in SIGNALS}
     print(f"{len(scenes)} scenes; SceneText-BERT R@1 {100.0 * sum(own) / len(own):.2f}, with every wrong "
           f"explanation corrected {full:.2f}")
@@ -56,7 +62,7 @@ def main() -> None:
     if args.write:
         args.write.write_text(json.dumps({
             "signal": policy.signal, "threshold": policy.threshold, "graphs": list(graphs.pop()),
-            "chosen_on": [str(r) for r in args.runs],
+            "chosen_on": [str(r) for r in args.runs], "tolerance": args.tolerance,
             "asked_percent": point["asked_percent"], "R@1": point["R@1"], "full_intervention_R@1": full}, indent=1))
 
 
