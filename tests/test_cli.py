@@ -168,3 +168,27 @@ def test_export_names_a_long_setting_it_drops_without_printing_it(tmp_path: Path
     assert result.exit_code == 0, result.output
     assert "note: model.beam_ranker differs from the file replaced" in result.output
     assert str(ranker["weights"][0]) not in result.output
+
+
+def test_export_averages_weights_with_another_run_of_the_same_task(tmp_path: Path):
+    from safetensors.torch import load_file, save_file
+
+    source = Path("weights/scene_graph")
+    tripled = tmp_path / "tripled"
+    assert run("export", source, "--out", tripled, "--full-precision").exit_code == 0
+    tensors = load_file(f"{tripled}.safetensors")
+    save_file({k: v * 3 if v.is_floating_point() else v for k, v in tensors.items()}, f"{tripled}.safetensors")
+    out = tmp_path / "soup"
+    result = run("export", source, "--out", out, "--full-precision", "--average-with", tripled)
+    assert result.exit_code == 0, result.output
+    soup, original = load_file(f"{out}.safetensors"), load_file(f"{source}.safetensors")
+    name = next(k for k, v in original.items() if v.is_floating_point() and v.abs().sum() > 0)
+    assert (soup[name] - 2 * original[name].float()).abs().max() < 1e-3
+    assert str(tripled) in Path(f"{out}.json").read_text()
+
+
+def test_export_refuses_to_average_with_a_checkpoint_of_another_task(tmp_path: Path):
+    out = tmp_path / "soup"
+    result = run("export", "weights/scene_graph", "--out", out, "--average-with", "weights/grasp_kgpn")
+    assert result.exit_code == 1 and "a grasp checkpoint, not scenegraph" in result.output
+    assert not list(tmp_path.iterdir())

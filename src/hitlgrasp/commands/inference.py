@@ -18,16 +18,20 @@ from hitlgrasp.commands.common import ensure_writable_file, fail
 @click.option("--set", "overrides", multiple=True, metavar="SECTION.KEY=VALUE",
               help="Change a setting in the exported config, e.g. --set model.beam_size=8 (an inference setting "
                    "chosen on val; the exported file must still load). Repeatable.")
+@click.option("--average-with", "average_with", multiple=True, type=click.Path(path_type=Path), metavar="CHECKPOINT",
+              help="Export the average of CHECKPOINT's weights and this one's (a model soup of runs trained on from "
+                   "one start; the config is this one's). Repeatable: a uniform average of all.")
 @click.option("--force", is_flag=True, help="Overwrite OUT when it exists.")
 def export_command(checkpoint: Path, out: Path, full_precision: bool, overrides: tuple[str, ...],
-                   force: bool) -> None:
+                   average_with: tuple[Path, ...], force: bool) -> None:
     """Write a checkpoint's weights for shipping: no optimizer or RNG state, half precision by default."""
     from hitlgrasp.config import ConfigError, load_run_config
     from hitlgrasp.engine.checkpoint import CheckpointError, export_weights, paths
     from hitlgrasp.registry import checkpoint_config, load
 
     try:
-        _, config, stem = checkpoint_config(checkpoint)  # a checkpoint of a registered task, with a usable config
+        spec, config, stem = checkpoint_config(checkpoint)  # a checkpoint of a registered task, with a usable config
+        others = tuple(soup_member(path, spec.name) for path in average_with)
         if overrides:
             config = load_run_config(type(config), base=config.model_dump(mode="json"), overrides=overrides)
         if any(p.exists() for p in paths(out)) and not force:
@@ -36,9 +40,9 @@ def export_command(checkpoint: Path, out: Path, full_precision: bool, overrides:
             ensure_writable_file(target)
         draft = out.with_name(f".{out.name}.draft")  # checked before it replaces anything
         export_weights(stem, draft, half=not full_precision,
-                       config=config.model_dump(mode="json") if overrides else None)
+                       config=config.model_dump(mode="json") if overrides else None, average_with=others)
         try:
-            if overrides:
+            if overrides or others:
                 load(draft)  # a changed setting that no longer fits the weights is refused here
         except (CheckpointError, ValueError) as err:
             for path in paths(draft):
@@ -60,6 +64,17 @@ def export_command(checkpoint: Path, out: Path, full_precision: bool, overrides:
         else:
             click.echo(f"note: model.{key} is {value}, {was} in the file replaced (--set model.{key}={was} "
                        "keeps it)", err=True)
+
+
+def soup_member(checkpoint: Path, task: str) -> Path:
+    """The stem of a checkpoint to average with one of ``task``; CheckpointError when it is of another task."""
+    from hitlgrasp.engine.checkpoint import CheckpointError
+    from hitlgrasp.registry import checkpoint_config
+
+    spec, _, stem = checkpoint_config(checkpoint)
+    if spec.name != task:
+        raise CheckpointError(f"--average-with {checkpoint}: a {spec.name} checkpoint, not {task}")
+    return stem
 
 
 def changed_model_settings(replaced: Path, model: dict) -> dict[str, tuple]:

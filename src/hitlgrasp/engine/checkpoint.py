@@ -12,8 +12,8 @@ from torch import nn
 from hitlgrasp.engine.checkpoint_info import CheckpointError, paths, read_info
 from hitlgrasp.files import atomic_write, atomic_write_text
 
-__all__ = ["CheckpointError", "export_weights", "load_checkpoint", "load_weights_but", "paths", "read_info",
-           "save_checkpoint"]
+__all__ = ["CheckpointError", "average_weights", "export_weights", "load_checkpoint", "load_weights_but", "paths",
+           "read_info", "save_checkpoint"]
 
 
 def _optimizer_tensors(optimizer: torch.optim.Optimizer) -> tuple[dict[str, torch.Tensor], dict]:
@@ -118,18 +118,43 @@ def load_checkpoint(stem: Path, model: nn.Module, optimizer: torch.optim.Optimiz
     return info
 
 
-def export_weights(stem: Path, out: Path, half: bool = True, config: dict | None = None) -> Path:
-    """A checkpoint's weights and JSON for shipping: no optimizer, RNG or weight-average state, and floating
-    point tensors in half precision when ``half`` (loading casts them back to the model's own precision);
-    ``config``, when given, replaces the run config it records."""
+def _model_tensors(stem: Path) -> dict[str, torch.Tensor]:
     weights, _ = paths(stem)
     try:
         tensors = load_file(str(weights))
     except Exception as err:  # safetensors raises its own error types for corrupt files
         raise CheckpointError(f"cannot read checkpoint {weights}: {err}") from None
-    kept = {k: (v.half() if half and v.is_floating_point() else v).contiguous()
-            for k, v in tensors.items() if k.startswith("model.")}
+    return {k: v for k, v in tensors.items() if k.startswith("model.")}
+
+
+def average_weights(stems: list[Path]) -> dict[str, torch.Tensor]:
+    """The uniform average of checkpoints' floating point weights (a "model soup", Wortsman et al. 2022:
+    runs trained on from one start can be averaged in weight space, so the average costs no more to run
+    than one of them); integer tensors (batch counters) are the first one's. CheckpointError when the
+    checkpoints do not hold the same tensors."""
+    first = _model_tensors(stems[0])
+    sums = {k: v.double() if v.is_floating_point() else v for k, v in first.items()}
+    for stem in stems[1:]:
+        other = _model_tensors(stem)
+        if set(other) != set(first) or any(other[k].shape != v.shape for k, v in first.items()):
+            raise CheckpointError(f"{paths(stem)[0]} does not hold the same weights as {paths(stems[0])[0]}")
+        for key, value in other.items():
+            if value.is_floating_point():
+                sums[key] = sums[key] + value.double()
+    return {k: (v / len(stems)).to(first[k].dtype) if v.is_floating_point() else v for k, v in sums.items()}
+
+
+def export_weights(stem: Path, out: Path, half: bool = True, config: dict | None = None,
+                   average_with: tuple[Path, ...] = ()) -> Path:
+    """A checkpoint's weights and JSON for shipping: no optimizer, RNG or weight-average state, and floating
+    point tensors in half precision when ``half`` (loading casts them back to the model's own precision);
+    ``config``, when given, replaces the run config it records; ``average_with``, checkpoints whose weights
+    are averaged with this one's (:func:`average_weights`; the JSON is this checkpoint's, naming them)."""
+    tensors = average_weights([stem, *average_with]) if average_with else _model_tensors(stem)
+    kept = {k: (v.half() if half and v.is_floating_point() else v).contiguous() for k, v in tensors.items()}
     info = {k: v for k, v in read_info(stem).items() if k != "optimizer"}
+    if average_with:
+        info["averaged_with"] = [str(s) for s in average_with]
     if config is not None:
         info["config"] = config
     out_weights, out_meta = paths(out)
