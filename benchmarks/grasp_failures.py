@@ -61,7 +61,8 @@ def main() -> None:
         query = make_query(sample, "oracle")
         if query is None:
             continue
-        ranked = [p.grasp for p in model.predict(sample.image[None], [query.k], top=10, flip_test=flip_test)[0]]
+        ranked = [p.grasp for p in model.predict(sample.image[None], [query.k], top=10, flip_test=flip_test,
+                                                 k_classes=[query.k_class])[0]]
         hits = [matches_any(g, query.truths) for g in ranked]
         name = sample.class_name(oracle_target(sample))
         many_labelled = len(query.truths) >= MANY_LABELS

@@ -43,7 +43,7 @@ def main() -> None:
                 continue
             ks = [query.k] if args.mode == "oracle" else None
             start = time.perf_counter()
-            model.predict(sample.image[None], ks, top=10, flip_test=flip_test)
+            model.predict(sample.image[None], ks, top=10, flip_test=flip_test, k_classes=[query.k_class])
             times.append(time.perf_counter() - start)
     times = times[1:] or times  # the first call warms up
     print(f"{args.mode}: median {1000 * statistics.median(times):.1f} ms per image, "

@@ -38,6 +38,21 @@ def test_train_then_eval(tmp_path: Path):
                "--mode", "end2end", "--limit", "2").exit_code == 0
 
 
+
+def test_a_model_with_the_class_input_trains_on_from_a_file_without_it_and_is_scored_named_or_not(tmp_path: Path):
+    assert run("train", "grasp", "--data", SAMPLE_SIM, "--config", write_config(tmp_path / "a.json", object_context=8),
+               "--out", tmp_path / "before", "--quiet").exit_code == 0
+    config = write_config(tmp_path / "b.json", object_context=8, class_input=True)
+    result = run("train", "grasp", "--data", SAMPLE_SIM, "--config", config, "--out", tmp_path / "run", "--quiet",
+                 "--set", f'train.init_from="{tmp_path / "before" / "best"}"')
+    assert result.exit_code == 0, result.output
+    out = tmp_path / "m.json"
+    for flag, said in (((), "told k's class"), (("--unnamed",), "k's class withheld")):
+        result = run("eval", "grasp", "--data", SAMPLE_SIM, "--split", "all", "--checkpoint", tmp_path / "run",
+                     "--mode", "oracle", "--json", out, *flag)
+        assert result.exit_code == 0 and said in result.output, result.output
+        assert json.loads(out.read_text())["unnamed"] == bool(flag)
+
 def test_train_with_two_processes(tmp_path: Path):
     config = write_config(tmp_path / "tiny.json")
     result = run("train", "grasp", "--data", SAMPLE_SIM, "--config", config, "--out", tmp_path / "run", "--quiet",

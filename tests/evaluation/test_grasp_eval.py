@@ -4,6 +4,7 @@ from hitlgrasp.data.grasp_dataset import GraspDataset
 from hitlgrasp.evaluation.grasp_eval import evaluate_grasps, make_query, oracle_target
 from hitlgrasp.models.grasp_detector.model import GraspPrediction
 from hitlgrasp.structures.grasp import Grasp
+from hitlgrasp.structures.scene import CLASSES
 from tiny import SAMPLE_SIM, tiny_config
 
 
@@ -18,19 +19,22 @@ class Replay:
     """A stand-in detector that returns the ground truth of the k object (or nothing useful)."""
 
     def __init__(self, samples, perfect: bool):
-        self.by_k = {}
+        self.by_k, self.class_of = {}, {}
         for s in samples:
             pos = oracle_target(s)
             if pos is not None:
                 index = int(s.object_index[pos])
                 self.by_k[tuple(s.object_boxes[pos].tolist())] = [
                     g for g, o in zip(s.grasps, s.targets["object"].tolist()) if o == index]
-        self.perfect = perfect
+                self.class_of[tuple(s.object_boxes[pos].tolist())] = CLASSES.index(s.class_name(pos))
+        self.perfect, self.classes_told = perfect, []
 
     def eval(self):
         return self
 
-    def predict(self, images, ks, top=10, flip_test=False):
+    def predict(self, images, ks, top=10, flip_test=False, k_classes=None):
+        self.classes_told += [None] * len(ks) if k_classes is None else [
+            c == self.class_of[tuple(k.tolist())] for k, c in zip(ks, k_classes)]
         out = []
         for k in ks:
             grasps = self.by_k[tuple(k.tolist())] if self.perfect else [Grasp(1, 1, 0, 3, 3)]
@@ -72,7 +76,12 @@ def test_any_free_end2end_accepts_every_surface_grasp(samples):
 
 
 def test_perfect_and_useless_detectors(samples):
-    perfect = evaluate_grasps(Replay(samples, True), samples, "oracle")
+    replay = Replay(samples, True)
+    perfect = evaluate_grasps(replay, samples, "oracle")
     assert perfect["R@1"] == 100.0 and perfect["images"] > 10
+    assert replay.classes_told and all(replay.classes_told)  # the oracle also names k's labelled class
+    unnamed = Replay(samples, True)
+    evaluate_grasps(unnamed, samples, "oracle", name_k=False)
+    assert set(unnamed.classes_told) == {None}
     useless = evaluate_grasps(Replay(samples, False), samples, "oracle")
     assert useless["R@1"] == 0.0 and useless["P@10"] == 0.0

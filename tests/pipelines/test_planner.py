@@ -177,3 +177,14 @@ def test_a_planner_first_used_under_inference_mode_plans_there_and_after():
         inside = fresh.scene_text(fresh.features(record.load_image()), "bert")
     after = fresh.scene_text(fresh.features(record.load_image()), "bert")
     assert inside.explanation == after.explanation and inside.box == after.box
+
+
+def test_k_gpn_is_told_the_class_the_detector_gives_the_grounded_box(planner):
+    record = SceneRecords(SAMPLE_SIM, "test")[0]
+    scene = planner.features(record.load_image())
+    regions = scene.regions()
+    c = planner.parts.explainer().detector.config
+    sx, sy = scene.image.width / c.width, scene.image.height / c.height
+    x1, y1, x2, y2 = regions.boxes[0].tolist()
+    assert planner.region_class(scene, [x1 * sx, y1 * sy, x2 * sx, y2 * sy]) == int(regions.labels[0])
+    assert planner.region_class(scene, [0.0, 0.0, 2.0, 2.0]) is None  # no detection there: "unknown"

@@ -76,8 +76,10 @@ def save_checkpoint(stem: Path, model: nn.Module, info: dict, optimizer: torch.o
 
 
 def load_checkpoint(stem: Path, model: nn.Module, optimizer: torch.optim.Optimizer | None = None,
-                    generator: torch.Generator | None = None, averaged: nn.Module | None = None) -> dict:
-    """Load weights (and optionally optimizer, RNG state and weight average) in place; returns the JSON info."""
+                    generator: torch.Generator | None = None, averaged: nn.Module | None = None,
+                    may_lack: frozenset[str] = frozenset()) -> dict:
+    """Load weights (and optionally optimizer, RNG state and weight average) in place; returns the JSON info.
+    ``may_lack``: weights the file need not hold (they keep the model's own values)."""
     weights, _ = paths(stem)
     info = read_info(stem)
     if not weights.exists():
@@ -93,7 +95,7 @@ def load_checkpoint(stem: Path, model: nn.Module, optimizer: torch.optim.Optimiz
         missing, unexpected = model.load_state_dict(state, strict=False)
     except RuntimeError as err:
         raise CheckpointError(f"checkpoint {weights} does not fit this model: {str(err).splitlines()[0]}") from None
-    missing = [k for k in missing if k not in external]
+    missing = [k for k in missing if k not in external and k not in may_lack]
     if missing or unexpected:
         shown = ", ".join((missing or unexpected)[:3])
         raise CheckpointError(f"checkpoint {weights} does not fit this model: "

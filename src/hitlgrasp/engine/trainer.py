@@ -179,7 +179,8 @@ class Trainer:
                     if s.average_decay else None)
         state = self._resume(model, optimizer, generator if world == 1 else None, averaged)
         if s.init_from and state.global_step == 0:
-            load_checkpoint(checkpoint_stem(Path(s.init_from)), model)
+            added = getattr(model, "added_keys", None)  # weights new to the architecture start as the model's own
+            load_checkpoint(checkpoint_stem(Path(s.init_from)), model, may_lack=frozenset(added() if added else ()))
             if averaged is not None:
                 averaged.module.load_state_dict(model.state_dict())
         wrapped = DistributedDataParallel(model) if world > 1 else model

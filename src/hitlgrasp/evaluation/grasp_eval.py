@@ -12,6 +12,7 @@ from tqdm import tqdm
 from hitlgrasp.data.grasp_dataset import GraspSample
 from hitlgrasp.evaluation.metrics import recall_precision
 from hitlgrasp.structures.grasp import Grasp
+from hitlgrasp.structures.scene import CLASSES
 
 MODES = ("oracle", "end2end")
 
@@ -26,7 +27,8 @@ class GraspPredictor(Protocol):
     def eval(self) -> Any: ...
 
     def predict(self, images: torch.Tensor, k_boxes: list[torch.Tensor | None] | None = None, top: int | None = None,
-                flip_test: bool = False) -> Sequence[Sequence[RankedGrasp]]: ...
+                flip_test: bool = False,
+                k_classes: list[int | None] | None = None) -> Sequence[Sequence[RankedGrasp]]: ...
 
 
 @dataclass
@@ -35,6 +37,7 @@ class GraspQuery:
 
     k: torch.Tensor | None
     truths: list[Grasp]
+    k_class: int | None = None  # the index in CLASSES of the object k holds (oracle: its labelled class)
 
 
 def oracle_target(sample: GraspSample) -> int | None:
@@ -61,20 +64,24 @@ def make_query(sample: GraspSample, mode: str, any_free: bool = False) -> GraspQ
         return None
     index = int(sample.object_index[pos])
     k = sample.object_boxes[pos] if mode == "oracle" else None
-    return GraspQuery(k, [g for g, o in zip(sample.grasps, objects) if o == index])
+    k_class = CLASSES.index(sample.class_name(pos)) if mode == "oracle" else None
+    return GraspQuery(k, [g for g, o in zip(sample.grasps, objects) if o == index], k_class)
 
 
 def evaluate_grasps(model: GraspPredictor, samples: Iterable[GraspSample], mode: str, batch_size: int = 8,
                     progress: bool = False, total: int | None = None, any_free: bool = False,
-                    flip_test: bool = False) -> dict[str, float]:
-    """Percentages R@1..10 and P@1..10, plus ``images`` scored and ``skipped`` (no valid target)."""
+                    flip_test: bool = False, name_k: bool = True) -> dict[str, float]:
+    """Percentages R@1..10 and P@1..10, plus ``images`` scored and ``skipped`` (no valid target). Oracle mode
+    tells a model with the class input k's labelled class, unless ``name_k`` is False."""
     model.eval()
     predictions, truths, skipped, batch = [], [], 0, []
 
     def flush() -> None:
         images = torch.stack([s.image for s, _ in batch])
         ks = [q.k for _, q in batch] if mode == "oracle" else None
-        for ranked, (_, query) in zip(model.predict(images, ks, top=10, flip_test=flip_test), batch):
+        classes = [q.k_class for _, q in batch] if mode == "oracle" and name_k else None
+        for ranked, (_, query) in zip(model.predict(images, ks, top=10, flip_test=flip_test, k_classes=classes),
+                                      batch):
             predictions.append([p.grasp for p in ranked])
             truths.append(query.truths)
         batch.clear()

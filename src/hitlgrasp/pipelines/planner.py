@@ -22,6 +22,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import torch
+from torchvision.ops import box_iou
 
 from hitlgrasp.models.grasp_detector.model import GraspPrediction
 from hitlgrasp.models.grounding.inference import grounding_threshold
@@ -99,8 +100,23 @@ class Planner:
             sx, sy = width / scene.image.width, height / scene.image.height
             k = [torch.tensor([box[0] * sx, box[1] * sy, box[2] * sx, box[3] * sy])]
         visual = scene.grasp_features(with_k)
+        named = [self.region_class(scene, box)] if k is not None and model.config.class_input else None
         return model.predict_from_features(visual[:1], (height, width), k, top=self.top,
-                                           mirrored_visual=visual[1:] if len(visual) > 1 else None)[0]
+                                           mirrored_visual=visual[1:] if len(visual) > 1 else None,
+                                           k_classes=named)[0]
+
+    def region_class(self, scene: SceneFeatures, box: Box, min_iou: float = 0.5) -> int | None:
+        """The class the region detector gives the detection that overlaps ``box`` (image pixels) most, if by
+        ``min_iou``: what K-GPN's class input is told the grounded object is (None: unknown)."""
+        regions = scene.regions()
+        if not len(regions.boxes):
+            return None
+        c = self.parts.explainer().detector.config
+        sx, sy = c.width / scene.image.width, c.height / scene.image.height
+        k = torch.tensor([[box[0] * sx, box[1] * sy, box[2] * sx, box[3] * sy]])
+        overlap = box_iou(regions.boxes.float(), k)[:, 0]
+        best = int(overlap.argmax())
+        return int(regions.labels[best]) if float(overlap[best]) >= min_iou else None
 
     def ground(self, scene: SceneFeatures, text: str, encoder: str) -> tuple[Box, float, bool]:
         """(box in image pixels, score, found) of a sentence, from the cached visual features."""

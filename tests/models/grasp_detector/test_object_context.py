@@ -1,3 +1,5 @@
+from pathlib import Path
+
 import pytest
 import torch
 
@@ -97,3 +99,37 @@ def test_train_k_any_also_draws_objects_that_are_not_free():
 def test_train_k_rejects_unknown_policy():
     with pytest.raises(ValueError, match="train_k"):
         GraspTrainSettings(train_k="random")
+
+
+def test_the_class_input_starts_at_zero_so_a_file_without_it_predicts_the_same(tmp_path: Path):
+    from hitlgrasp.engine.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+
+    torch.manual_seed(0)
+    before = GraspDetector(tiny_config(object_context=8)).eval()
+    with_class = GraspDetector(tiny_config(object_context=8, class_input=True)).eval()
+    stem = tmp_path / "before"
+    save_checkpoint(stem, before, {"task": "grasp"})
+    with pytest.raises(CheckpointError, match="missing"):
+        load_checkpoint(stem, with_class)
+    load_checkpoint(stem, with_class, may_lack=frozenset(with_class.added_keys()))
+    sample = GraspDataset(SAMPLE_SIM, None, 96, 72)[0]
+    k = [sample.object_boxes[0]]
+    first = before.predict(sample.image[None], k, top=3)[0]
+    assert with_class.predict(sample.image[None], k, top=3, k_classes=[3])[0] == first
+    with torch.no_grad():
+        with_class.roi_head.object_context.class_embedding.weight[3].normal_()
+    assert with_class.predict(sample.image[None], k, top=3, k_classes=[None])[0] == first  # "unknown" is untouched
+    assert with_class.predict(sample.image[None], k, top=3, k_classes=[3])[0] != first
+
+
+def test_class_input_training_withholds_the_class_from_a_share_of_images():
+    from hitlgrasp.models.grasp_detector.object_context import UNKNOWN_CLASS
+
+    cfg = tiny_run(model=dict(object_context=8, class_input=True), train=dict(class_dropout=0.5))
+    task = GraspTask(cfg, None)
+    sample = GraspDataset(SAMPLE_SIM, None, 96, 72)[0]
+    generator = torch.Generator().manual_seed(0)
+    given = [int(task._with_k(sample, generator)[0]["k_class_input"]) for _ in range(40)]
+    assert 5 < given.count(UNKNOWN_CLASS) < 35 and any(c != UNKNOWN_CLASS for c in given)
+    losses = task.batch_loss(task.build_model(), [sample], torch.Generator().manual_seed(0))
+    sum(losses.values()).backward()

@@ -38,6 +38,9 @@ class GraspDetectorConfig(Section):
     object_context: Annotated[int, Field(ge=0)] = 0  # K-GPN only: width of the pooled embedding of box k (0: none)
     context_layers: Count = 1  # fully connected layers that mix a region with k's embedding and its place in k
     object_class_loss: Annotated[float, Field(ge=0)] = 0.0  # weight of an auxiliary loss naming k's class
+    # K-GPN with an object context only: k's class is an input too (added to k's embedding, zero at the start, so
+    # a file trained without it is where training on starts); an image whose class is not given reads "unknown"
+    class_input: bool = False
     roi_positives: Count = 128
     roi_negatives: Count = 128
     roi_hard_negatives: Annotated[int, Field(ge=0)] = 0  # of the negatives, the best-scoring ones (hard mining)
@@ -66,6 +69,9 @@ class GraspTrainSettings(TrainSettings):
     # more generated roots to learn from, every image of each (and its mirror): scenes of another seed, never
     # the val or test images of the root trained on
     extra_roots: tuple[str, ...] = ()
+    # with model.class_input: share of training images whose k's class is withheld ("unknown"), so that the
+    # model still grasps well where nobody names the object, and leans less on a class the detector got wrong
+    class_dropout: Annotated[float, Field(ge=0, le=1)] = 0.2
 
 
 class GraspEvalSettings(Section):

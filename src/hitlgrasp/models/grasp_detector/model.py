@@ -48,6 +48,14 @@ class GraspDetector(nn.Module):
         self.register_buffer("mean", torch.tensor(IMAGE_MEAN).view(1, 3, 1, 1), persistent=False)
         self.register_buffer("std", torch.tensor(IMAGE_STD).view(1, 3, 1, 1), persistent=False)
 
+    def added_keys(self) -> set[str]:
+        """Weights a file trained before this model's options may lack, all zero at the start: training on from
+        such a file (``train.init_from``) starts from what it does."""
+        context = self.roi_head.object_context
+        if context is None or context.class_embedding is None:
+            return set()
+        return {"roi_head.object_context.class_embedding.weight"}
+
     def _features(self, images: Tensor, k_boxes: list[Tensor | None]) -> tuple[ImageList, Tensor]:
         z = self._c4((images - self.mean) / self.std)
         size = (images.shape[3], images.shape[2])
@@ -95,7 +103,8 @@ class GraspDetector(nn.Module):
     @torch.no_grad()
     def predict_from_features(self, visual: Tensor, image_size: tuple[int, int],
                               k_boxes: list[Tensor | None] | None = None, top: int | None = None,
-                              mirrored_visual: Tensor | None = None) -> list[list[GraspPrediction]]:
+                              mirrored_visual: Tensor | None = None,
+                              k_classes: list[int | None] | None = None) -> list[list[GraspPrediction]]:
         """:meth:`predict` from :meth:`image_features` of images of ``image_size`` (height, width): a
         correction's re-plan costs k's part of the fusion and the two heads, not the backbone. With
         ``mirrored_visual``, the features of the mirror images, it is :meth:`predict`'s ``flip_test``."""
@@ -105,32 +114,34 @@ class GraspDetector(nn.Module):
         mirrored = (None if mirrored_visual is None else
                     self.fusion.with_k(mirrored_visual, mirror_k(k_list, width), self.c4.stride, (width, height)))
         image_list = ImageList(visual.new_zeros(len(visual), 3, height, width), [(height, width)] * len(visual))
-        return self._ranked(image_list, fused, k_list, mirrored, width, top)
+        return self._ranked(image_list, fused, k_list, mirrored, width, top, k_classes)
 
     @torch.no_grad()
     def predict(self, images: Tensor, k_boxes: list[Tensor | None] | None = None, top: int | None = None,
-                flip_test: bool = False) -> list[list[GraspPrediction]]:
+                flip_test: bool = False, k_classes: list[int | None] | None = None) -> list[list[GraspPrediction]]:
         """Ranked grasps per image, best first (score = mean of grasp and surface confidence). ``flip_test``
-        averages each region over the image and its mirror image (twice the second stage's work)."""
+        averages each region over the image and its mirror image (twice the second stage's work).
+        ``k_classes``: each k's class index in ``CLASSES`` (None: not named), read with ``model.class_input``."""
         if not flip_test:
-            return self.predict_from_features(self.image_features(images), tuple(images.shape[2:]), k_boxes, top)
+            return self.predict_from_features(self.image_features(images), tuple(images.shape[2:]), k_boxes, top,
+                                              k_classes=k_classes)
         k_list = self._k(k_boxes, len(images))
         width = images.shape[3]
         # one backbone pass over both views; proposals come from the image itself
         _, both = self._features(torch.cat([images, images.flip(3)]), k_list + mirror_k(k_list, width))
         fused, mirrored = both[: len(images)], both[len(images):]
         image_list = ImageList(images, [(images.shape[2], width)] * len(images))
-        return self._ranked(image_list, fused, k_list, mirrored, width, top)
+        return self._ranked(image_list, fused, k_list, mirrored, width, top, k_classes)
 
     def _ranked(self, image_list: ImageList, fused: Tensor, k_list: list[Tensor | None], mirrored: Tensor | None,
-                width: int, top: int | None) -> list[list[GraspPrediction]]:
+                width: int, top: int | None, k_classes: list[int | None] | None = None) -> list[list[GraspPrediction]]:
         was_training = self.rpn.training
         self.rpn.eval()
         proposals, _ = self.rpn(image_list, {"0": fused})
         self.rpn.train(was_training)
         results = []
         top = top or self.config.detections_per_image
-        for out in self.roi_head.predict(fused, proposals, k_list, mirrored, width):
+        for out in self.roi_head.predict(fused, proposals, k_list, mirrored, width, k_classes):
             keep = nms(out["boxes"], out["score"], self.config.output_nms)[:top]
             ranked = []
             for i in keep.tolist():

@@ -13,6 +13,9 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 from torchvision.ops import roi_align
 
+from hitlgrasp.structures.scene import CLASSES
+
+UNKNOWN_CLASS = len(CLASSES)  # the class input of an image whose object nobody named
 GEOMETRY = 4  # region centre (x, y) in k's frame, region width and height over k's
 
 
@@ -28,7 +31,7 @@ class ObjectContext(nn.Module):
     """Per region: [its own C5 vector | k's embedding | its position in k], mixed back to C5's width."""
 
     def __init__(self, in_channels: int, roi_size: int, region_dim: int, dim: int, stride: int,
-                 classes: int = 0, layers: int = 1):
+                 classes: int = 0, layers: int = 1, class_input: bool = False):
         super().__init__()
         self.roi_size, self.scale = roi_size, 1.0 / stride
         self.encode = nn.Sequential(nn.Flatten(), nn.Linear(in_channels * roi_size * roi_size, dim),
@@ -41,9 +44,15 @@ class ObjectContext(nn.Module):
         self.dim = dim
         # training only: name k's class from its embedding, so that the embedding learns what the object is
         self.classify = nn.Linear(dim, classes) if classes else None
+        # what k is, when the pipeline knows it (a notebook too wide to hold whole is pinched at a rim, a box is
+        # grasped across): zero at the start, so training on from a file without it starts from that file
+        self.class_embedding = nn.Embedding(UNKNOWN_CLASS + 1, dim) if class_input else None
+        if self.class_embedding is not None:
+            nn.init.zeros_(self.class_embedding.weight)
 
-    def embed(self, fmap: Tensor, k_boxes: list[Tensor | None]) -> Tensor:
-        """(B, dim) embedding of each image's k; an image without k gets zeros."""
+    def embed(self, fmap: Tensor, k_boxes: list[Tensor | None], k_classes: list[int | None] | None = None) -> Tensor:
+        """(B, dim) embedding of each image's k (plus its class's, with the class input; None: unknown); an
+        image without k gets zeros."""
         given = [i for i, k in enumerate(k_boxes) if k is not None]
         embedding = fmap.new_zeros(len(k_boxes), self.dim)
         if given:
@@ -51,6 +60,11 @@ class ObjectContext(nn.Module):
             pooled = roi_align(fmap[given], ks, self.roi_size, spatial_scale=self.scale, sampling_ratio=1,
                                aligned=True)
             embedding = embedding.index_copy(0, torch.tensor(given, device=fmap.device), self.encode(pooled))
+        if self.class_embedding is not None:
+            classes = k_classes or [None] * len(k_boxes)
+            index = torch.tensor([UNKNOWN_CLASS if c is None else int(c) for c in classes], device=fmap.device)
+            has_k = torch.tensor([k is not None for k in k_boxes], device=fmap.device, dtype=fmap.dtype)
+            embedding = embedding + self.class_embedding(index) * has_k[:, None]
         return embedding
 
     def class_loss(self, fmap: Tensor, k_boxes: list[Tensor | None], k_classes: list[Tensor | None]) -> Tensor:
@@ -63,9 +77,10 @@ class ObjectContext(nn.Module):
         logits = self.classify(self.embed(fmap[known], [k_boxes[i] for i in known]))
         return F.cross_entropy(logits, torch.stack([k_classes[i] for i in known]).to(fmap.device))
 
-    def forward(self, fmap: Tensor, regions: Tensor, boxes: list[Tensor], k_boxes: list[Tensor | None]) -> Tensor:
+    def forward(self, fmap: Tensor, regions: Tensor, boxes: list[Tensor], k_boxes: list[Tensor | None],
+                k_classes: list[int | None] | None = None) -> Tensor:
         """``regions``: C5 vectors of all images' ``boxes`` in order."""
-        embedding = self.embed(fmap, k_boxes)
+        embedding = self.embed(fmap, k_boxes, k_classes)
         per_region, geometry = [], []
         for i, (b, k) in enumerate(zip(boxes, k_boxes)):
             per_region.append(embedding[i].expand(len(b), -1))

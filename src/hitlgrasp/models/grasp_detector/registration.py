@@ -47,6 +47,9 @@ def eval_options() -> list[Any]:
         click.Option(["--flip-test/--no-flip-test"], default=None,
                      help="Average each region over the image and its mirror image, or not; default: as the "
                           "checkpoint's eval section says (sugar for --set eval.flip_test=...)."),
+        click.Option(["--unnamed"], is_flag=True,
+                     help="oracle, a model with the class input: withhold k's class (\"unknown\"), as where "
+                          "nobody names the object."),
     ]
 
 
@@ -69,15 +72,19 @@ def evaluate(model: Any, config: GraspRunConfig, request: EvalRequest) -> EvalRe
     dataset = GraspDataset(request.data, request.split, config.model.width, config.model.height)
     count = min(request.limit or len(dataset), len(dataset))
     metrics = evaluate_grasps(model, (dataset[i] for i in range(count)), mode, batch_size=config.eval.batch_size,
-                              progress=request.progress, total=count, any_free=any_free, flip_test=flip_test)
+                              progress=request.progress, total=count, any_free=any_free, flip_test=flip_test,
+                              name_k=not request.options["unnamed"])
     keys = [f"R@{n}" for n in CUTOFFS] + [f"P@{n}" for n in CUTOFFS]
     scored = "any collision-free object" if any_free else "the target object"
     flipped = ", test-time flip" if flip_test else ""
+    if config.model.class_input and mode == "oracle":
+        flipped += ", k's class withheld" if request.options["unnamed"] else ", told k's class"
     lines = [f"{mode} on {request.data} {request.split}, scored on {scored}{flipped}: {int(metrics['images'])} "
              f"images ({int(metrics['skipped'])} without a collision-free object with grasps)",
              "  ".join(f"{k} {metrics[k]:.1f}" for k in keys)]
     return EvalReport(lines, {k: round(metrics[k], 2) for k in keys} |
-                      {"images": int(metrics["images"]), "mode": mode, "any_free": any_free, "flip_test": flip_test})
+                      {"images": int(metrics["images"]), "mode": mode, "any_free": any_free, "flip_test": flip_test,
+                       "unnamed": request.options["unnamed"]})
 
 
 SPEC = register(TaskSpec(

@@ -47,11 +47,12 @@ class GraspRoIHead(nn.Module):
         self.surface = nn.Linear(c5.out_dim, 1) if config.surface_head else None
         classes = len(CLASSES) if config.object_class_loss else 0
         self.object_context = (ObjectContext(in_channels, config.roi_size, c5.out_dim, config.object_context, stride,
-                                             classes, config.context_layers)
+                                             classes, config.context_layers, config.class_input)
                                if config.use_k and config.object_context else None)
         self.object_class_loss = config.object_class_loss
 
-    def features(self, fmap: Tensor, proposals: list[Tensor], k_boxes: list[Tensor | None]) -> Tensor:
+    def features(self, fmap: Tensor, proposals: list[Tensor], k_boxes: list[Tensor | None],
+                 k_classes: list[int | None] | None = None) -> Tensor:
         """Pool a square around each proposal: its box is unrotated, the grasp may stand at any angle."""
         squares = [square_context(p, self.context) for p in proposals]
         pooled = roi_align(fmap, squares, self.roi_size, spatial_scale=self.scale, sampling_ratio=self.sampling,
@@ -59,7 +60,7 @@ class GraspRoIHead(nn.Module):
         regions = self.c5(pooled)
         if self.object_context is None:
             return regions
-        return self.object_context(fmap, regions, proposals, k_boxes)
+        return self.object_context(fmap, regions, proposals, k_boxes, k_classes)
 
     def sample(self, candidates: list[Tensor], targets: list[dict[str, Tensor]], generator: torch.Generator | None,
                scores: list[Tensor] | None = None):
@@ -102,14 +103,15 @@ class GraspRoIHead(nn.Module):
              generator: torch.Generator | None = None) -> dict[str, Tensor]:
         candidates = [torch.cat([p.detach(), t["boxes"]]) for p, t in zip(proposals, targets)]
         ks = [t.get("k") for t in targets]
+        named = [None if t.get("k_class_input") is None else int(t["k_class_input"]) for t in targets]
         scores = None
         if self.hard_negatives:
             with torch.no_grad():
-                probs, surface, _ = self._outputs(fmap.detach(), candidates, ks)
+                probs, surface, _ = self._outputs(fmap.detach(), candidates, ks, named)
                 ranking = self._confidences(probs, surface)["score"]
             scores = list(ranking.split([len(c) for c in candidates]))
         rois, classes, box_targets, surfaces = self.sample(candidates, targets, generator, scores)
-        feats = self.features(fmap, rois, ks)
+        feats = self.features(fmap, rois, ks, named)
         cls = torch.cat(classes)
         logits = self.orientation(feats)
         losses = {"loss_orientation": F.cross_entropy(logits, cls)}
@@ -129,16 +131,19 @@ class GraspRoIHead(nn.Module):
         return losses
 
     def predict(self, fmap: Tensor, proposals: list[Tensor], k_boxes: list[Tensor | None],
-                mirrored: Tensor | None = None, width: int = 0) -> list[dict[str, Tensor]]:
+                mirrored: Tensor | None = None, width: int = 0,
+                k_classes: list[int | None] | None = None) -> list[dict[str, Tensor]]:
         """Per image: boxes, angle classes, grasp confidence, surface confidence and the ranking score.
         ``mirrored``, the feature map of the mirror images (``width`` pixels wide), averages each region's
-        outputs over both views (test-time flip: training flips images too, so both views are familiar)."""
-        probs, surface, boxes = self._outputs(fmap, proposals, k_boxes)
+        outputs over both views (test-time flip: training flips images too, so both views are familiar).
+        ``k_classes``: each k's class index, for a model with the class input (None: not named)."""
+        probs, surface, boxes = self._outputs(fmap, proposals, k_boxes, k_classes)
         sizes = [len(p) for p in proposals]
         if mirrored is not None:
             rows = self._flip_rows(probs, surface, sizes)
             m_probs, m_surface, m_boxes = self._outputs(
-                mirrored, [flip_boxes(p[r], width) for p, r in zip(proposals, rows)], mirror_k(k_boxes, width))
+                mirrored, [flip_boxes(p[r], width) for p, r in zip(proposals, rows)], mirror_k(k_boxes, width),
+                k_classes)
             at = torch.cat([r + sum(sizes[:i]) for i, r in enumerate(rows)])  # the same rows among all images'
             probs, boxes = probs.clone(), boxes.clone()
             probs[at] = (probs[at] + m_probs[:, MIRRORED_CLASS.to(probs.device)]) / 2
@@ -159,10 +164,10 @@ class GraspRoIHead(nn.Module):
         scores = self._confidences(probs, surface)["score"].split(sizes)
         return [s.topk(min(self.flip_proposals, len(s))).indices for s in scores]
 
-    def _outputs(self, fmap: Tensor, proposals: list[Tensor],
-                 k_boxes: list[Tensor | None]) -> tuple[Tensor, Tensor | None, Tensor]:
+    def _outputs(self, fmap: Tensor, proposals: list[Tensor], k_boxes: list[Tensor | None],
+                 k_classes: list[int | None] | None = None) -> tuple[Tensor, Tensor | None, Tensor]:
         """Orientation probabilities (19 per region), surface probability (None without the head), boxes."""
-        feats = self.features(fmap, proposals, k_boxes)
+        feats = self.features(fmap, proposals, k_boxes, k_classes)
         probs = F.softmax(self.orientation(feats), dim=1)
         surface = torch.sigmoid(self.surface(feats).squeeze(1)) if self.surface is not None else None
         return probs, surface, self.box_coder.decode_single(self.box(feats), torch.cat(proposals))

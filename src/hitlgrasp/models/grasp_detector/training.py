@@ -14,6 +14,7 @@ from hitlgrasp.engine.trainer import TrainingTask
 from hitlgrasp.evaluation.grasp_eval import evaluate_grasps
 from hitlgrasp.models.grasp_detector.config import GraspRunConfig
 from hitlgrasp.models.grasp_detector.model import GraspDetector
+from hitlgrasp.models.grasp_detector.object_context import UNKNOWN_CLASS
 from hitlgrasp.structures.scene import CLASSES
 
 RegionBoxes = dict[tuple[str, bool], Tensor]  # (image id, mirrored) -> the region detector's boxes, K-GPN pixels
@@ -95,6 +96,9 @@ class GraspTask(TrainingTask):
         """:func:`with_k`; with ``train.k_from_regions`` that share of the images get the region detector's
         box of the chosen object as k, the labelled box staying in the targets (``k_truth``) for Algorithm 1."""
         targets, k = with_k(sample, choose_k(sample, generator, self.config.train.train_k))
+        if k is not None and self.config.model.class_input:
+            withheld = float(torch.rand((), generator=generator)) < self.config.train.class_dropout
+            targets = {**targets, "k_class_input": torch.tensor(UNKNOWN_CLASS) if withheld else targets["k_class"]}
         share = self.config.train.k_from_regions
         if k is None or not share or self.region_boxes is None:
             return targets, k
