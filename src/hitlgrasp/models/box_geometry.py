@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import torch
 from torch import Tensor
+from torchvision.ops import box_iou
 
 PAIR_GEOMETRY = 9
 
@@ -28,3 +29,13 @@ def relative_geometry(subject: Tensor, obj: Tensor) -> Tensor:
     union = sw * sh + ow * oh - inter
     return torch.stack([dx, dy, torch.log(ow / sw), torch.log(oh / sh), inter / union, inter / (sw * sh),
                         inter / (ow * oh), (s[..., 1] + s[..., 3]) / 2, (o[..., 1] + o[..., 3]) / 2], -1)
+
+
+def most_overlapping(boxes: Tensor, box: Tensor, min_iou: float = 0.5) -> int | None:
+    """The index of the one of ``boxes`` (N, 4) that overlaps ``box`` (4,) most, if by ``min_iou``: which
+    detection a box that came from elsewhere (a label, a grounded box) is."""
+    if not len(boxes):
+        return None
+    overlap = box_iou(boxes, box[None].to(boxes))[:, 0]
+    best = int(overlap.argmax())
+    return best if float(overlap[best]) >= min_iou else None

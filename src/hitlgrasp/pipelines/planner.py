@@ -22,8 +22,8 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import torch
-from torchvision.ops import box_iou
 
+from hitlgrasp.models.box_geometry import most_overlapping
 from hitlgrasp.models.grasp_detector.model import GraspPrediction
 from hitlgrasp.models.grounding.inference import grounding_threshold
 from hitlgrasp.models.grounding.region_choice import RegionTable
@@ -109,14 +109,11 @@ class Planner:
         """The class the region detector gives the detection that overlaps ``box`` (image pixels) most, if by
         ``min_iou``: what K-GPN's class input is told the grounded object is (None: unknown)."""
         regions = scene.regions()
-        if not len(regions.boxes):
-            return None
         c = self.parts.explainer().detector.config
         sx, sy = c.width / scene.image.width, c.height / scene.image.height
-        k = torch.tensor([[box[0] * sx, box[1] * sy, box[2] * sx, box[3] * sy]])
-        overlap = box_iou(regions.boxes.float(), k)[:, 0]
-        best = int(overlap.argmax())
-        return int(regions.labels[best]) if float(overlap[best]) >= min_iou else None
+        k = torch.tensor([box[0] * sx, box[1] * sy, box[2] * sx, box[3] * sy])
+        best = most_overlapping(regions.boxes.float(), k, min_iou)
+        return None if best is None else int(regions.labels[best])
 
     def ground(self, scene: SceneFeatures, text: str, encoder: str) -> tuple[Box, float, bool]:
         """(box in image pixels, score, found) of a sentence, from the cached visual features."""

@@ -47,6 +47,11 @@ def test_deeper_mixing_trains_every_layer():
     assert model.eval().predict(sample.image[None], [sample.object_boxes[0]], top=3)[0]
 
 
+def test_the_class_input_without_an_object_context_is_refused():
+    with pytest.raises(ValueError, match="class_input needs"):
+        GraspDetectorConfig(class_input=True)
+
+
 def test_context_layers_below_one_is_refused():
     with pytest.raises(ValueError, match="context_layers"):
         GraspDetectorConfig(context_layers=0)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated, ClassVar, Literal
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from hitlgrasp.config import RunConfig, Section
 from hitlgrasp.engine.settings import TrainSettings
@@ -53,6 +53,12 @@ class GraspDetectorConfig(Section):
     output_nms: Share = 0.3
     tiou_threshold: Share = 0.5
     iou_threshold: Share = 0.5
+
+    @model_validator(mode="after")
+    def _class_input_needs_the_object_context(self) -> GraspDetectorConfig:
+        if self.class_input and not (self.use_k and self.object_context):
+            raise ValueError("class_input needs use_k and an object_context: the class is added to k's embedding")
+        return self
 
 
 class GraspTrainSettings(TrainSettings):

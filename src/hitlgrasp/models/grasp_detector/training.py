@@ -6,12 +6,12 @@ from pathlib import Path
 
 import torch
 from torch import Tensor, nn
-from torchvision.ops import box_iou
 from torchvision.transforms.v2 import ColorJitter
 
 from hitlgrasp.data.grasp_dataset import GraspDataset, GraspSample
 from hitlgrasp.engine.trainer import TrainingTask
 from hitlgrasp.evaluation.grasp_eval import evaluate_grasps
+from hitlgrasp.models.box_geometry import most_overlapping
 from hitlgrasp.models.grasp_detector.config import GraspRunConfig
 from hitlgrasp.models.grasp_detector.model import GraspDetector
 from hitlgrasp.models.grasp_detector.object_context import UNKNOWN_CLASS
@@ -42,11 +42,8 @@ def with_k(sample: GraspSample, position: int | None) -> tuple[dict[str, Tensor]
 
 def detected_box(regions: Tensor | None, k: Tensor, min_iou: float = 0.5) -> Tensor | None:
     """Of a region detector's boxes, the one that overlaps the labelled box ``k`` most, if by ``min_iou``."""
-    if regions is None or not len(regions):
-        return None
-    overlap = box_iou(regions, k[None].to(regions))[:, 0]
-    best = int(overlap.argmax())
-    return regions[best] if float(overlap[best]) >= min_iou else None
+    best = None if regions is None else most_overlapping(regions, k, min_iou)
+    return None if best is None else regions[best]
 
 
 def training_region_boxes(data: Path, config: GraspRunConfig) -> RegionBoxes:
