@@ -23,6 +23,7 @@ from pathlib import Path
 
 import torch
 
+from hitlgrasp.data.transforms import scale_boxes
 from hitlgrasp.models.box_geometry import most_overlapping
 from hitlgrasp.models.grasp_detector.model import GraspPrediction
 from hitlgrasp.models.grounding.inference import grounding_threshold
@@ -110,8 +111,7 @@ class Planner:
         ``min_iou``: what K-GPN's class input is told the grounded object is (None: unknown)."""
         regions = scene.regions()
         c = self.parts.explainer().detector.config
-        sx, sy = c.width / scene.image.width, c.height / scene.image.height
-        k = torch.tensor([box[0] * sx, box[1] * sy, box[2] * sx, box[3] * sy])
+        k = scale_boxes(torch.tensor([box]), c.width / scene.image.width, c.height / scene.image.height)[0]
         best = most_overlapping(regions.boxes.float(), k, min_iou)
         return None if best is None else int(regions.labels[best])
 
