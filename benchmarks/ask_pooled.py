@@ -1,6 +1,7 @@
 """The asking robot's operating point chosen on the scenes of several Table 1 runs pooled.
 
     .venv/bin/python benchmarks/ask_pooled.py RUN/table1.json [RUN2/table1.json ...] [--steps 100] [--write FILE]
+    .venv/bin/python benchmarks/ask_pooled.py RUN/table1.json [...] --at configs/ask.json   # each run at that point
 
 On val's 461 scenes the point "within 1 point of R@1 with full intervention, asking least" moves by several
 points of the share asked from one set of scenes to another (docs/table1.md, twenty-sixth session). Each run's
@@ -30,6 +31,17 @@ def signal_of(scene: dict, name: str) -> float:
                         scene["graph_score"], scene["covered_score"])
 
 
+def report_at(policy: dict, paths: list[Path], runs: list[dict]) -> None:
+    """Each run's share asked and R@1 when asking below ``policy``'s threshold of its signal."""
+    for path, run in zip(paths, runs):
+        scenes = run["scenes_detail"]
+        asked = [signal_of(s, policy["signal"]) < policy["threshold"] for s in scenes]
+        hits = [s["R@1_corrected"] if ask else s["R@1_own"] for s, ask in zip(scenes, asked)]
+        full = 100.0 * sum(s["R@1_corrected"] for s in scenes) / len(scenes)
+        print(f"{path}: {len(scenes)} scenes, asks {100.0 * sum(asked) / len(scenes):.1f}% for R@1 "
+              f"{100.0 * sum(hits) / len(hits):.2f} (every wrong explanation corrected: {full:.2f})")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("runs", type=Path, nargs="+", help="table1.json files")
@@ -37,8 +49,12 @@ def main() -> None:
     parser.add_argument("--tolerance", type=float, default=1.0,
                         help="points of R@1 below full intervention the chosen point may be on the pooled scenes")
     parser.add_argument("--write", type=Path, help="write the chosen policy here (configs/ask.json's form)")
+    parser.add_argument("--at", type=Path, help="report each run at this policy (configs/ask.json's form) instead")
     args = parser.parse_args()
     runs = [json.loads(run.read_text()) for run in args.runs]
+    if args.at:
+        report_at(json.loads(args.at.read_text()), args.runs, runs)
+        return
     graphs = {tuple(run["ask_policy"].get("graphs", ())) for run in runs}
     if len(graphs) > 1:
         raise SystemExit(f"the runs' graph signals read different scene graphs ({sorted(graphs)}): pool one stack's")
