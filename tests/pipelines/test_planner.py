@@ -188,3 +188,14 @@ def test_k_gpn_is_told_the_class_the_detector_gives_the_grounded_box(planner):
     x1, y1, x2, y2 = regions.boxes[0].tolist()
     assert planner.region_class(scene, [x1 * sx, y1 * sy, x2 * sx, y2 * sy]) == int(regions.labels[0])
     assert planner.region_class(scene, [0.0, 0.0, 2.0, 2.0]) is None  # no detection there: "unknown"
+
+
+def test_the_class_lookup_takes_whole_pixels_on_an_image_of_another_size(planner):
+    image = SceneRecords(SAMPLE_SIM, "test")[0].load_image()
+    big = image.resize((image.width * 2, image.height * 2))
+    scene = planner.features(big)
+    regions = scene.regions()
+    c = planner.parts.explainer().detector.config
+    scale = (big.width / c.width, big.height / c.height) * 2
+    box = [round(v * s) for v, s in zip(regions.boxes[0].tolist(), scale)]  # ints, as an annotation holds them
+    assert planner.region_class(scene, box) == int(regions.labels[0])

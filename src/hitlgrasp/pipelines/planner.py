@@ -98,8 +98,7 @@ class Planner:
         height, width = scene.grasp_input_size(with_k)
         k = None
         if with_k and box is not None:
-            sx, sy = width / scene.image.width, height / scene.image.height
-            k = [torch.tensor([box[0] * sx, box[1] * sy, box[2] * sx, box[3] * sy])]
+            k = [pixel_box_at(box, scene, width, height)]
         visual = scene.grasp_features(with_k)
         named = [self.region_class(scene, box)] if k is not None and model.config.class_input else None
         return model.predict_from_features(visual[:1], (height, width), k, top=self.top,
@@ -111,7 +110,7 @@ class Planner:
         ``min_iou``: what K-GPN's class input is told the grounded object is (None: unknown)."""
         regions = scene.regions()
         c = self.parts.explainer().detector.config
-        k = scale_boxes(torch.tensor([box]), c.width / scene.image.width, c.height / scene.image.height)[0]
+        k = pixel_box_at(box, scene, c.width, c.height)
         best = most_overlapping(regions.boxes.float(), k, min_iou)
         return None if best is None else int(regions.labels[best])
 
@@ -251,6 +250,13 @@ class Planner:
             return replace(own, pipeline=name, confidence=confidence)
         plan = self.intervened(scene, encoder, person)
         return replace(plan, pipeline=name, asked=True, confidence=confidence)
+
+
+def pixel_box_at(box: Box, scene: SceneFeatures, width: int, height: int) -> torch.Tensor:
+    """``box`` (image pixels, whole or not) at a model's input size, as float32: a box of ints scaled as an int
+    tensor would truncate."""
+    sx, sy = width / scene.image.width, height / scene.image.height
+    return scale_boxes(torch.tensor([box], dtype=torch.float32), sx, sy)[0]
 
 
 def signal_value(name: str, caption: float | None, grounding: float | None, grasp: float | None,
