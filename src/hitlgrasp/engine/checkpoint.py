@@ -35,10 +35,12 @@ def model_state(model: nn.Module) -> dict[str, torch.Tensor]:
     return state() if callable(state) else model.state_dict()
 
 
-def load_weights_but(model: nn.Module, stem: Path, part: str, option: str) -> None:
-    """A trained model's weights into ``model``, leaving the module named ``part`` as it is (for a later
-    stage that trains that part alone on a frozen model; a checkpoint that has the part too gives only the
-    rest). CheckpointError, naming the config ``option``, when the checkpoint is not of these settings."""
+def load_weights_but(model: nn.Module, stem: Path, part: str | tuple[str, ...], option: str) -> None:
+    """A trained model's weights into ``model``, leaving the module named ``part`` (or each of several) as it
+    is (for a later stage that trains that part alone on a frozen model; a checkpoint that has the part too
+    gives only the rest). CheckpointError, naming the config ``option``, when the checkpoint is not of these
+    settings."""
+    prefixes = tuple(f"{name}." for name in ((part,) if isinstance(part, str) else part))
     weights, _ = paths(stem)
     try:
         tensors = load_file(str(weights))
@@ -46,9 +48,9 @@ def load_weights_but(model: nn.Module, stem: Path, part: str, option: str) -> No
         raise CheckpointError(f"{option}: cannot read {weights}: {err}") from None
     external = getattr(model, "external_keys", None)
     skipped = external() if callable(external) else set()
-    own = {k: v for k, v in model.state_dict().items() if not k.startswith(f"{part}.") and k not in skipped}
+    own = {k: v for k, v in model.state_dict().items() if not k.startswith(prefixes) and k not in skipped}
     given = {k[len("model."):]: v for k, v in tensors.items()
-             if k.startswith("model.") and not k.startswith(f"model.{part}.")}
+             if k.startswith("model.") and not k[len("model."):].startswith(prefixes)}
     if set(given) != set(own) or any(given[k].shape != own[k].shape for k in own):
         raise CheckpointError(f"{option}: {weights} is not a model of these settings")
     model.load_state_dict({**model.state_dict(), **{k: v.to(own[k].dtype) for k, v in given.items()}})

@@ -64,7 +64,7 @@ class Parts:
         if key not in self._loaded:
             model, detector = self.grounder(encoder).model, self.explainer().detector
             same_size = (model.config.width, model.config.height) == (detector.config.width, detector.config.height)
-            self._loaded[key] = same_size and model.shares_encoder_with(detector.detector.backbone.body)
+            self._loaded[key] = same_size and model.shares_encoder_with(detector.shared_encoder)
         return self._loaded[key]
 
     def grounding_reads_regions(self, encoder: str) -> bool:

@@ -17,8 +17,8 @@ DETECTOR = {"width": 96, "height": 72, "channels": [4, 8, 8, 16, 16], "pyramid":
 VOCABULARY = ("<pad>", "<unk>", "cup", "on", "box")
 
 
-def saved_detector(tmp_path: Path) -> tuple[Path, RegionDetector]:
-    config = RegionDetectorRunConfig.model_validate_json(json.dumps({"model": DETECTOR}))
+def saved_detector(tmp_path: Path, **settings) -> tuple[Path, RegionDetector]:
+    config = RegionDetectorRunConfig.model_validate_json(json.dumps({"model": {**DETECTOR, **settings}}))
     torch.manual_seed(1)
     detector = RegionDetector(config.model)
     save_checkpoint(tmp_path / "detector", detector, {"task": "detector", "config": config.to_json()})
@@ -46,6 +46,14 @@ def test_the_visual_encoder_starts_from_the_detectors_and_can_stay_frozen(tmp_pa
     before = model.visual.body.stem[1].running_mean.clone()
     model(torch.rand(2, 3, 72, 96) * 5, torch.tensor([0]), ["cup"], [None])
     assert torch.equal(model.visual.body.stem[1].running_mean, before)  # batch norm keeps its statistics
+
+
+def test_the_visual_encoder_starts_from_the_encoder_the_region_vectors_read(tmp_path: Path):
+    stem, detector = saved_detector(tmp_path, vector_head=True, vector_backbone=True)  # an encoder trained on
+    model = grounding_task(stem, freeze_visual=True).build_model()
+    for name, value in detector.vector_backbone.body.state_dict().items():
+        assert torch.equal(model.visual.state_dict()[name], value), name
+    assert not torch.equal(model.visual.body.stem[0].weight, detector.detector.backbone.body.body.stem[0].weight)
 
 
 def test_a_detector_built_otherwise_or_missing_is_a_config_error(tmp_path: Path):

@@ -62,6 +62,6 @@ def test_region_vectors_come_from_the_vector_head_and_the_loss_from_the_box_head
     losses = model.box_head_loss(sample.image[None], [sample.targets])
     assert set(losses) == {"loss_classifier", "loss_box_reg"}
     sum(losses.values()).backward()
-    assert all(p.grad is not None for p in model.box_head_parameters())
+    assert all(p.grad is not None for p in model.trained_parameters("box_head"))
     assert model.detector.backbone.body.body.stem[0].weight.grad is None
     assert torch.equal(statistics, d.backbone.body.body.stem[1].running_mean)

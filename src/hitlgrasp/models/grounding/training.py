@@ -58,7 +58,7 @@ def start_visual_from_detector(model: GroundingModel, name: str) -> None:
         detector, _ = load_detector(name)
     except (OSError, ValueError, CheckpointError) as err:
         raise ConfigError(f"train.visual_init: {err}") from None
-    body = detector.detector.backbone.body
+    body = detector.shared_encoder
     try:
         model.visual.load_state_dict(body.state_dict())
     except RuntimeError:

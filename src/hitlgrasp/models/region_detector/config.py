@@ -63,6 +63,9 @@ class RegionDetectorConfig(Section):
     # scene graph and grounding learnt to read), so that the box head proper can be trained on (train.stage
     # "box_head") to place and name the detections better without changing what a region's vector means
     vector_head: bool = False
+    # with it, a frozen copy of the encoder as the detector trained it, which the vector head reads and whose
+    # pyramid the grounding model shares, so that the encoder itself can be trained on (train.stage "encoder")
+    vector_backbone: bool = False
 
 
 class RegionDetectorTrainSettings(TrainSettings):
@@ -72,8 +75,10 @@ class RegionDetectorTrainSettings(TrainSettings):
     class_map_weight: Annotated[float, Field(ge=0)] = 0.0
     # "detector": the Faster R-CNN; "crop_classifier": only the crop classifier, on top of the frozen detector
     # of train.detector_from (a detector checkpoint, whose model settings this run keeps); "box_head": only the
-    # box head and its class and box layers, on that detector's frozen encoder and RPN (model.vector_head on)
-    stage: Literal["detector", "crop_classifier", "box_head"] = "detector"
+    # box head and its class and box layers, on that detector's frozen encoder and RPN (model.vector_head on);
+    # "encoder": the whole Faster R-CNN trained on from that detector, its region vectors and crop classifier
+    # kept as they are (model.vector_head and model.vector_backbone on)
+    stage: Literal["detector", "crop_classifier", "box_head", "encoder"] = "detector"
     detector_from: str | None = None
     # more generated roots to learn from, every image of each (and its mirror): scenes of another seed, never
     # the val or test images of the root trained on

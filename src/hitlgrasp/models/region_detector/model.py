@@ -91,12 +91,28 @@ class RegionDetector(nn.Module):
         self.crop_classifier = CropClassifier(config.crop_classifier) if config.crop_classifier else None
         # the box head as the detector trained it, for the region vectors, once the box head trains on
         self.vector_head = TwoMLPHead(config.pyramid * 7 * 7, config.feature_dim) if config.vector_head else None
+        # the encoder as the detector trained it, for the vector head and the grounding, once the encoder trains on
+        self.vector_backbone = PyramidBackbone(config) if config.vector_backbone else None
         self._backbone = FastInference(backbone)  # folded and channels-last when not training
+        self._vector_backbone = FastInference(self.vector_backbone) if self.vector_backbone is not None else None
 
-    def box_head_parameters(self) -> list[nn.Parameter]:
-        """The box head and its class and box layers: what train.stage "box_head" trains."""
-        heads = self.detector.roi_heads
-        return [*heads.box_head.parameters(), *heads.box_predictor.parameters()]
+    @property
+    def shared_encoder(self) -> nn.Module:
+        """The Darknet and pyramid whose features :meth:`detect_with_pyramid` returns and the region vectors
+        read: the frozen copy when the encoder itself was trained on, else the encoder."""
+        return (self.detector.backbone if self.vector_backbone is None else self.vector_backbone).body
+
+    def trained_parameters(self, stage: str) -> list[nn.Parameter]:
+        """What a training stage on a trained detector trains; the rest stays frozen."""
+        if stage == "crop_classifier":
+            return list(self.crop_classifier.parameters())
+        if stage == "box_head":
+            heads = self.detector.roi_heads
+            return [*heads.box_head.parameters(), *heads.box_predictor.parameters()]
+        if stage == "encoder":
+            dense = [*self.dense_classes.parameters()] if self.dense_classes is not None else []
+            return [*self.detector.parameters(), *dense]
+        raise ValueError(f"no such stage: {stage}")
 
     def box_head_loss(self, images: Tensor, targets: list[dict[str, Tensor]]) -> dict[str, Tensor]:
         """The box head's class and box losses on the proposals that the frozen encoder and RPN make at test
@@ -151,15 +167,17 @@ class RegionDetector(nn.Module):
 
     @torch.no_grad()
     def detect_with_pyramid(self, images: Tensor) -> tuple[list[Regions], dict[int, Tensor]]:
-        """:meth:`detect`, and the encoder's feature pyramid per stride, of the batch as the detector padded
-        it (to a multiple of 32 pixels, below and right): a model that reads a copy of this encoder, as the
-        grounding model does, can share this one pass."""
+        """:meth:`detect`, and the feature pyramid per stride of :attr:`shared_encoder`, of the batch as the
+        detector padded it (to a multiple of 32 pixels, below and right): a model that reads a copy of that
+        encoder, as the grounding model does, can share this one pass."""
         d = self.detector
         sizes = [tuple(image.shape[-2:]) for image in images]
         batch, _ = d.transform(list(images))
         features = OrderedDict(self._backbone(batch.tensors))  # the traced copy returns a plain dict
         proposals, _ = d.rpn(batch, features)
         detections, _ = d.roi_heads(features, proposals, batch.image_sizes)
+        if self._vector_backbone is not None:
+            features = OrderedDict(self._vector_backbone(batch.tensors))
         pooled = d.roi_heads.box_roi_pool(features, [det["boxes"] for det in detections], batch.image_sizes)
         vectors = (d.roi_heads.box_head if self.vector_head is None else self.vector_head)(pooled)
         if self.crop_classifier is not None:

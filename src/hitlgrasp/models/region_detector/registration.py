@@ -20,7 +20,8 @@ def build_model(config: RegionDetectorRunConfig) -> Any:
 def _stage_config(config: RegionDetectorRunConfig) -> RegionDetectorRunConfig:
     """For a ``train.stage`` on a trained detector: the detector settings of ``train.detector_from``, so that
     the frozen detector is built exactly as it was trained, with this config's crop classifier
-    ("crop_classifier") or with a vector head ("box_head"; its crop classifier kept)."""
+    ("crop_classifier"), with a vector head ("box_head"; its crop classifier kept) or with a vector head and
+    encoder ("encoder")."""
     from hitlgrasp.engine.checkpoint_info import CheckpointError
     from hitlgrasp.registry import checkpoint_config
 
@@ -35,8 +36,9 @@ def _stage_config(config: RegionDetectorRunConfig) -> RegionDetectorRunConfig:
         raise ConfigError(f"train.detector_from: {err}") from None
     if spec.name != "detector":
         raise ConfigError(f"train.detector_from: {t.detector_from} is a {spec.name} checkpoint, not a detector")
-    change = ({"crop_classifier": config.model.crop_classifier} if t.stage == "crop_classifier"
-              else {"vector_head": True})
+    change = {"crop_classifier": {"crop_classifier": config.model.crop_classifier},
+              "box_head": {"vector_head": True},
+              "encoder": {"vector_head": True, "vector_backbone": True}}[t.stage]
     return config.model_copy(update={"model": start.model.model_copy(update=change)})
 
 
@@ -52,7 +54,7 @@ def training(config: RegionDetectorRunConfig, data: Path) -> tuple[Any, Any]:
     if config.train.stage != "detector":
         config = _stage_config(config)
     m = config.model
-    if config.train.class_map_weight and not m.dense_class_head and config.train.stage == "detector":
+    if config.train.class_map_weight and not m.dense_class_head and config.train.stage in ("detector", "encoder"):
         raise ConfigError("train.class_map_weight needs model.dense_class_head true")
     class_maps = bool(config.train.class_map_weight)
     train_set, val_set = checked_train_and_val(DetectionDataset, data, m.width, m.height, class_maps=class_maps)

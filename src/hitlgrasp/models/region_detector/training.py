@@ -37,18 +37,22 @@ def load_detector_weights(model: RegionDetector, checkpoint: Path) -> None:
 
 def load_box_head_start(model: RegionDetector, checkpoint: Path) -> None:
     """A trained detector's weights into ``model`` (with ``model.vector_head``), whose vector head is then the
-    checkpoint's own, or, from a detector without one, a copy of its box head as the detector trained it."""
+    checkpoint's own, or, from a detector without one, a copy of its box head as the detector trained it; and
+    likewise ``model.vector_backbone``, where the model has one, from the checkpoint's encoder."""
     from safetensors.torch import load_file
 
     from hitlgrasp.engine.checkpoint import paths
     from hitlgrasp.registry import checkpoint_stem
 
     stem = checkpoint_stem(checkpoint)
-    load_weights_but(model, stem, "vector_head", "train.detector_from")
-    prefix = "model.vector_head."
-    own = {k[len(prefix):]: v for k, v in load_file(str(paths(stem)[0])).items() if k.startswith(prefix)}
-    heads = model.detector.roi_heads.box_head
-    model.vector_head.load_state_dict({k: v.float() for k, v in own.items()} if own else heads.state_dict())
+    vector_parts = ("vector_head", "vector_backbone") if model.vector_backbone is not None else ("vector_head",)
+    load_weights_but(model, stem, vector_parts, "train.detector_from")
+    tensors = load_file(str(paths(stem)[0]))
+    copies = {"vector_head": model.detector.roi_heads.box_head, "vector_backbone": model.detector.backbone}
+    for part in vector_parts:
+        prefix = f"model.{part}."
+        own = {k[len(prefix):]: v.float() for k, v in tensors.items() if k.startswith(prefix)}
+        getattr(model, part).load_state_dict(own or copies[part].state_dict())
 
 
 class RegionDetectorTask(TrainingTask):
@@ -66,18 +70,17 @@ class RegionDetectorTask(TrainingTask):
         return self.config.train.stage == "crop_classifier"
 
     def build_model(self) -> nn.Module:
-        """The detector; in the crop classifier's or box head's stage, with the weights of
-        ``train.detector_from``, all frozen but what the stage trains."""
+        """The detector; in a later stage (the crop classifier's, the box head's, the encoder's), with the
+        weights of ``train.detector_from``, all frozen but what the stage trains."""
         model = RegionDetector(self.config.model)
         stage = self.config.train.stage
         if stage == "detector":
             return model
         if stage == "crop_classifier":
             load_detector_weights(model, Path(self.config.train.detector_from))
-            trained = set(map(id, model.crop_classifier.parameters()))
         else:
             load_box_head_start(model, Path(self.config.train.detector_from))
-            trained = set(map(id, model.box_head_parameters()))
+        trained = set(map(id, model.trained_parameters(stage)))
         for parameter in model.parameters():
             parameter.requires_grad_(id(parameter) in trained)
         return model
@@ -90,6 +93,7 @@ class RegionDetectorTask(TrainingTask):
             return inner.crop_loss(images, targets, generator)
         if self.config.train.stage == "box_head":
             return inner.box_head_loss(images, targets)
+        # "detector" and "encoder": the detector's own losses
         maps = [s.class_map for s in batch]
         class_maps = torch.stack(maps) if maps and all(m is not None for m in maps) else None
         return model(images, targets, class_maps, self.config.train.class_map_weight)
