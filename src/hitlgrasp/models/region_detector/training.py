@@ -35,7 +35,7 @@ def load_detector_weights(model: RegionDetector, checkpoint: Path) -> None:
     load_weights_but(model, checkpoint_stem(checkpoint), "crop_classifier", "train.detector_from")
 
 
-def load_box_head_start(model: RegionDetector, checkpoint: Path) -> None:
+def load_vector_stage_start(model: RegionDetector, checkpoint: Path) -> None:
     """A trained detector's weights into ``model`` (with ``model.vector_head``), whose vector head is then the
     checkpoint's own, or, from a detector without one, a copy of its box head as the detector trained it; and
     likewise ``model.vector_backbone``, where the model has one, from the checkpoint's encoder."""
@@ -79,7 +79,7 @@ class RegionDetectorTask(TrainingTask):
         if stage == "crop_classifier":
             load_detector_weights(model, Path(self.config.train.detector_from))
         else:
-            load_box_head_start(model, Path(self.config.train.detector_from))
+            load_vector_stage_start(model, Path(self.config.train.detector_from))
         trained = set(map(id, model.trained_parameters(stage)))
         for parameter in model.parameters():
             parameter.requires_grad_(id(parameter) in trained)
