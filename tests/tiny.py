@@ -81,3 +81,21 @@ def cli_train(task: str, model: dict, out, tmp_path, *extra: str):
     config.write_text(json.dumps({"model": model, "train": TINY_TRAIN}))
     return CliRunner().invoke(main, ["train", task, "--data", str(SAMPLE_SIM), "--config", str(config), *extra,
                                      "--out", str(out), "--quiet"])
+
+
+def train_tiny_detector(tmp_path, name: str, train: dict):
+    """``hitlgrasp train detector`` with the tiny detector and these ``train`` keys, two steps of two images, into
+    ``tmp_path / name``; its ``best`` checkpoint stem (a failed run fails the test)."""
+    import json
+
+    from click.testing import CliRunner
+
+    from hitlgrasp.cli import main
+
+    config = tmp_path / f"{name}.json"
+    config.write_text(json.dumps({"model": TINY_REGION_DETECTOR, "train": {
+        "epochs": 1, "batch_size": 2, "limit_batches": 2, "validation_images": 2, "warmup_steps": 1, **train}}))
+    result = CliRunner().invoke(main, ["train", "detector", "--data", str(SAMPLE_SIM), "--config", str(config),
+                                       "--out", str(tmp_path / name), "--quiet"])
+    assert result.exit_code == 0, result.output
+    return tmp_path / name / "best"

@@ -11,18 +11,9 @@ from hitlgrasp.models.region_detector.config import RegionDetectorConfig
 from hitlgrasp.models.region_detector.model import RegionDetector
 from tiny import SAMPLE_SIM
 from tiny import TINY_REGION_DETECTOR as TINY
+from tiny import train_tiny_detector as _train
 
 TRAINED = ("model.detector.roi_heads.box_head.", "model.detector.roi_heads.box_predictor.")
-
-
-def _train(tmp_path: Path, name: str, train: dict) -> Path:
-    config = tmp_path / f"{name}.json"
-    config.write_text(json.dumps({"model": TINY, "train": {"epochs": 1, "batch_size": 2, "limit_batches": 2,
-                                                           "validation_images": 2, "warmup_steps": 1, **train}}))
-    result = CliRunner().invoke(main, ["train", "detector", "--data", str(SAMPLE_SIM), "--config", str(config),
-                                       "--out", str(tmp_path / name), "--quiet"])
-    assert result.exit_code == 0, result.output
-    return tmp_path / name / "best"
 
 
 def test_box_head_stage_trains_only_the_box_head_and_keeps_its_first_weights_for_the_vectors(tmp_path: Path):

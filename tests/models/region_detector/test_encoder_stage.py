@@ -3,11 +3,11 @@ from pathlib import Path
 
 import torch
 from safetensors.torch import load_file
-from test_box_head_stage import _train
 
 from hitlgrasp.models.region_detector.config import RegionDetectorConfig
 from hitlgrasp.models.region_detector.model import RegionDetector
 from tiny import TINY_REGION_DETECTOR as TINY
+from tiny import train_tiny_detector as _train
 
 BACKBONE, VECTOR_BACKBONE = "model.detector.backbone.", "model.vector_backbone."
 KEPT = ("model.vector_head.", VECTOR_BACKBONE)
