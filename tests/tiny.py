@@ -68,9 +68,9 @@ TINY_REGION_DETECTOR = {"width": 96, "height": 72, "channels": [8, 8, 16, 16, 16
 TINY_TRAIN = {"epochs": 1, "batch_size": 4, "limit_batches": 2, "validation_images": 2, "warmup_steps": 1}
 
 
-def cli_train(task: str, model: dict, out, tmp_path, *extra: str):
-    """``hitlgrasp train TASK`` on the sample scenes with a tiny config (``model`` keys, TINY_TRAIN),
-    through the command line; the click result."""
+def cli_train(task: str, model: dict, out, tmp_path, *extra: str, train: dict | None = None):
+    """``hitlgrasp train TASK`` on the sample scenes with a tiny config (``model`` keys, ``train`` keys or
+    TINY_TRAIN), through the command line; the click result."""
     import json
 
     from click.testing import CliRunner
@@ -78,7 +78,7 @@ def cli_train(task: str, model: dict, out, tmp_path, *extra: str):
     from hitlgrasp.cli import main
 
     config = tmp_path / f"tiny_{task}.json"
-    config.write_text(json.dumps({"model": model, "train": TINY_TRAIN}))
+    config.write_text(json.dumps({"model": model, "train": TINY_TRAIN if train is None else train}))
     return CliRunner().invoke(main, ["train", task, "--data", str(SAMPLE_SIM), "--config", str(config), *extra,
                                      "--out", str(out), "--quiet"])
 
@@ -86,16 +86,7 @@ def cli_train(task: str, model: dict, out, tmp_path, *extra: str):
 def train_tiny_detector(tmp_path, name: str, train: dict):
     """``hitlgrasp train detector`` with the tiny detector and these ``train`` keys, two steps of two images, into
     ``tmp_path / name``; its ``best`` checkpoint stem (a failed run fails the test)."""
-    import json
-
-    from click.testing import CliRunner
-
-    from hitlgrasp.cli import main
-
-    config = tmp_path / f"{name}.json"
-    config.write_text(json.dumps({"model": TINY_REGION_DETECTOR, "train": {
-        "epochs": 1, "batch_size": 2, "limit_batches": 2, "validation_images": 2, "warmup_steps": 1, **train}}))
-    result = CliRunner().invoke(main, ["train", "detector", "--data", str(SAMPLE_SIM), "--config", str(config),
-                                       "--out", str(tmp_path / name), "--quiet"])
+    result = cli_train("detector", TINY_REGION_DETECTOR, tmp_path / name, tmp_path,
+                       train={**TINY_TRAIN, "batch_size": 2, **train})
     assert result.exit_code == 0, result.output
     return tmp_path / name / "best"
