@@ -107,7 +107,8 @@ def test_the_committed_grounding_chooses_its_box_among_the_explainers_regions(pl
 def test_the_graph_signal_reads_the_scene_graphs_graspability_of_the_chosen_object(planner):
     record = SceneRecords(SAMPLE_SIM, "test")[0]
     scene = planner.features(record.load_image())
-    boxes, probs, _ = planner.graph_nodes(scene)
+    nodes = planner.graph_nodes(scene)
+    boxes, probs = nodes.boxes, nodes.graspable
     graph = planner.scene_graph(scene)
     best = int(probs.argmax())
     assert graph.box == boxes[best].tolist()

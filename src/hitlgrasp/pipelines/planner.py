@@ -181,7 +181,8 @@ class Planner:
             plan.covered_score = self.covered_score(scene, plan.box, stems)
 
     def scene_graph(self, scene: SceneFeatures) -> Plan:
-        boxes, probs, _ = self.graph_nodes(scene)
+        nodes = self.graph_nodes(scene)
+        boxes, probs = nodes.boxes, nodes.graspable
         if not len(boxes):
             return Plan("SceneGraph-Rep", self.grasps(scene, None), found=False)
         best = int(probs.argmax())

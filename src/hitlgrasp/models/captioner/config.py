@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from hitlgrasp.config import RunConfig, Section
 from hitlgrasp.engine.settings import TrainSettings
@@ -43,6 +43,25 @@ class BeamRanker(Section):
         return sum(w * x for w, x in zip(self.weights, standard)) + self.weights[-1]
 
 
+class RelationCheck(Section):
+    """The robot's check of its explanation's relation against the scene graphs (relation_check.py): how many of
+    its best explanations it weighs, the graphs' probability of the relation at which it says one, the scene-graph
+    files (stems in weights/, or absolute) and the detector input size they read the regions at."""
+
+    beams: Count
+    threshold: Annotated[float, Field(ge=0, le=1)]
+    graphs: tuple[str, ...]
+    width: Count
+    height: Count
+
+    @field_validator("graphs")
+    @classmethod
+    def _some_graphs(cls, graphs: tuple[str, ...]) -> tuple[str, ...]:
+        if not graphs or not all(graphs):
+            raise ValueError("the relation check reads at least one scene-graph file")
+        return graphs
+
+
 class CaptionerConfig(Section):
     """Memory-augmented encoder over region features + box features, meshed decoder, beam search."""
 
@@ -77,6 +96,8 @@ class CaptionerConfig(Section):
     every_class: bool = False
     # a learnt choice among the beams instead of the rules above (beam_ranker.py); None: the rules
     beam_ranker: BeamRanker | None = None
+    # after the choice above, the robot holds its best explanations' relations to the scene graphs; None: it does not
+    relation_check: RelationCheck | None = None
     vocabulary: tuple[str, ...] = ()  # words of the training targets, built at training
 
 

@@ -146,11 +146,14 @@ def explain_batch(model: Captioner, inputs: list[Tensor], detected: list[Regions
 def ranked_explanations(model: Captioner, inputs: list[Tensor], detected: list[Regions | None]
                         ) -> list[list[Caption]]:
     """Each image's final beams in the order the robot would say them: :func:`explain_batch`'s explanation first
-    (the beam ranker's order, or ``choose``'s pick before the rest by probability), so that a robot that doubts
-    its first explanation can say its next (pipelines/self_check.py)."""
-    from hitlgrasp.models.captioner.beam_ranker import ranked  # it reads this module's backing
+    (the beam ranker's order, or ``choose``'s pick before the rest by probability), then, when the model has a
+    relation check, the first of its best whose relation the scene graphs bear out (relation_check.py), so that a
+    robot that doubts its first explanation can say its next (pipelines/self_check.py)."""
+    from hitlgrasp.models.captioner.beam_ranker import ranked  # they read this module's backing
+    from hitlgrasp.models.captioner.relation_check import check_relations, graph_models, read_graphs
 
     c = model.config
+    own = detected
     beams, detected = final_beams(model, inputs, detected)
 
     def in_order(b: list[Caption], d: Regions | None) -> list[Caption]:
@@ -161,7 +164,13 @@ def ranked_explanations(model: Captioner, inputs: list[Tensor], detected: list[R
         first = choose(b, d, c.region_min_score, c.support_weight)
         return [first] + [beam for beam in b if beam is not first]
 
-    return [readable_first(in_order(b, d)) for b, d in zip(beams, detected)]
+    ordered = [readable_first(in_order(b, d)) for b, d in zip(beams, detected)]
+    check = c.relation_check
+    if check is None or not c.region_check:
+        return ordered
+    models = graph_models(check, c.detector_sha256)
+    return [b if d is None else check_relations(b, read, read_graphs(check, models, d), check, c.region_min_score)
+            for b, read, d in zip(ordered, detected, own)]
 
 
 def readable_first(beams: list[Caption]) -> list[Caption]:

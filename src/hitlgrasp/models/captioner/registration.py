@@ -74,7 +74,7 @@ def evaluate(model: Any, config: CaptionerRunConfig, request: EvalRequest) -> Ev
     m = config.model
     detector, sha = load_matching_detector(m.detector, m.detector_sha256)
     samples = caption_samples(request.data, request.split, detector, sha, m.class_features, request.limit,
-                              request.progress)
+                              request.progress, keep_vectors=model.config.relation_check is not None)
     if not samples:
         raise ValueError(f"the {request.split} split is empty")
     captions = list(explain_samples(model, samples, config.eval.batch_size))

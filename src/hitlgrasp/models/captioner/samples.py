@@ -25,7 +25,8 @@ class CaptionSample:
     regions: Tensor  # (N, input_dim) region inputs
     targets: list[str]
     mirrored: bool = False  # regions of the mirrored image, targets with left and right swapped
-    detected: Regions | None = None  # the regions' boxes, classes and scores (no features), for region_check
+    # the regions' boxes, classes and scores, for region_check (their vectors only where a relation check reads them)
+    detected: Regions | None = None
 
     def in_scene(self, text: str) -> str:
         """A sentence about this sample's image as a sentence about the record's scene (the checker's)."""
@@ -42,13 +43,15 @@ def grasp_targets(record: SceneRecord) -> list[str]:
 
 
 def caption_samples(root: Path, split: str, detector: RegionDetector, detector_sha: str, class_features: bool,
-                    limit: int | None = None, progress: bool = True, mirrored: bool = False
-                    ) -> list[CaptionSample]:
+                    limit: int | None = None, progress: bool = True, mirrored: bool = False,
+                    keep_vectors: bool = False) -> list[CaptionSample]:
     """Every image of the split (the first ``limit``), with its regions detected once and cached; the
-    mirrored images with their targets' left and right swapped when ``mirrored``."""
+    mirrored images with their targets' left and right swapped when ``mirrored``; ``keep_vectors``: the detected
+    regions keep their vectors, which the scene graphs of a relation check read."""
     c = detector.config
     return [CaptionSample(record, region_inputs(regions, c.width, c.height, class_features),
                           [swap_left_right(t) for t in grasp_targets(record)] if mirrored else grasp_targets(record),
-                          mirrored, Regions(regions.boxes, regions.labels, regions.scores, regions.features[:, :0],
+                          mirrored, Regions(regions.boxes, regions.labels, regions.scores,
+                                            regions.features if keep_vectors else regions.features[:, :0],
                                             regions.class_scores))
             for record, regions in split_regions(root, split, detector, detector_sha, limit, progress, mirrored)]

@@ -1,6 +1,6 @@
 """The scene graph's reading of one image: each node's box, graspability (the baseline picks the most
-graspable) and how likely something lies on it, and those figures for the object at a given box (the asking
-robot's check of its own plan)."""
+graspable), how likely something lies on it and each pair's predicates, and those figures for the object (or
+pair) at given boxes (the asking robot's check of its own plan, the robot's check of its explanation)."""
 
 from __future__ import annotations
 
@@ -21,12 +21,14 @@ ON, UNDER = PREDICATES.index("on"), PREDICATES.index("under")
 
 
 class GraphNodes(NamedTuple):
-    """One image's scene-graph nodes: boxes (N, 4), graspability (N,), and ``covered`` (N,), the graph's
-    likeliest edge saying another node lies on this one."""
+    """One image's scene-graph nodes: boxes (N, 4), graspability (N,), ``covered`` (N,), the graph's
+    likeliest edge saying another node lies on this one, and ``predicates`` (N, N, len(PREDICATES)), each
+    ordered pair's (subject, object) predicate probabilities (0 on the diagonal)."""
 
     boxes: torch.Tensor
     graspable: torch.Tensor
     covered: torch.Tensor
+    predicates: torch.Tensor
 
 
 def covered_probability(out: GraphOutput, count: int) -> torch.Tensor:
@@ -43,12 +45,15 @@ def graspable_nodes(model: SceneGraphModel, regions: Regions, width: int, height
     """The scene graph's nodes of a ``width`` x ``height`` image's regions, boxes in the regions' pixels."""
     keep = nodes(regions, model.config)
     if not len(keep):
-        return GraphNodes(torch.zeros(0, 4), torch.zeros(0), torch.zeros(0))
+        return GraphNodes(torch.zeros(0, 4), torch.zeros(0), torch.zeros(0), torch.zeros(0, 0, len(PREDICATES)))
     kept = Regions(regions.boxes[keep].float(), regions.labels[keep], regions.scores[keep], regions.features[keep])
     scale = torch.tensor([width, height, width, height], dtype=torch.float32)
     with few_threads():  # a graph of some twenty nodes: small operations, faster on one thread
         out = model(region_inputs(kept, width, height, True), kept.boxes / scale)
-    return GraphNodes(kept.boxes, torch.sigmoid(out.graspable_logits), covered_probability(out, len(keep)))
+    predicates = torch.zeros(len(keep), len(keep), len(PREDICATES))
+    predicates[out.subjects, out.objects] = F.softmax(out.predicate_logits, 1)
+    return GraphNodes(kept.boxes, torch.sigmoid(out.graspable_logits), covered_probability(out, len(keep)),
+                      predicates)
 
 
 def node_figure_at(boxes: torch.Tensor, figures: torch.Tensor, box: list[float], min_iou: float = 0.5) -> float:
@@ -60,3 +65,18 @@ def node_figure_at(boxes: torch.Tensor, figures: torch.Tensor, box: list[float],
     overlap = box_iou(torch.tensor([box], dtype=torch.float32), boxes.float())[0]
     best = int(overlap.argmax())
     return float(figures[best]) if float(overlap[best]) >= min_iou else 0.0
+
+
+def relation_probability(graph: GraphNodes, subject_box: list[float], object_box: list[float], relation: str,
+                         min_iou: float = 0.5) -> float:
+    """The probability the graph gives ``relation`` (a predicate) from the node at ``subject_box`` to the node at
+    ``object_box`` (the nodes that overlap them most, by ``min_iou``, and not one node); 0 when the graph does not
+    see the pair."""
+    if len(graph.boxes) < 2:
+        return 0.0
+    overlap = box_iou(torch.tensor([subject_box, object_box], dtype=torch.float32), graph.boxes.float())
+    best, nodes_at = overlap.max(1)
+    subject, obj = nodes_at.tolist()
+    if float(best.min()) < min_iou or subject == obj:
+        return 0.0
+    return float(graph.predicates[subject, obj, PREDICATES.index(relation)])
