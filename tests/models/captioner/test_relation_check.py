@@ -79,6 +79,8 @@ def test_graph_files_must_be_scene_graphs_of_the_captioners_detector(explainer):
     assert len(graph_models(CHECK, sha)) == 1
     with pytest.raises(ValueError, match="another region detector"):
         graph_models(CHECK, "0" * 64)
+    with pytest.raises(ValueError, match="scene graph cannot be read"):
+        graph_models(CHECK.model_copy(update={"graphs": ("no_such_graph",)}), sha)
     with pytest.raises(ValueError, match="not a scene graph"):
         graph_models(CHECK.model_copy(update={"graphs": ("grasp_kgpn",)}), sha)
 

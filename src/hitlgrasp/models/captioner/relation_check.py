@@ -25,11 +25,15 @@ from hitlgrasp.paths import WEIGHTS
 
 @functools.cache
 def _graph_models(stems: tuple[str, ...], detector_sha256: str) -> tuple:
+    from hitlgrasp.engine.checkpoint import CheckpointError
     from hitlgrasp.registry import load
 
     models = []
     for stem in stems:
-        loaded = load(Path(stem))
+        try:
+            loaded = load(Path(stem))
+        except CheckpointError as err:
+            raise ValueError(f"the relation check's scene graph cannot be read: {err}") from err
         if loaded.spec.name != "scenegraph":
             raise ValueError(f"the relation check's {stem} is a {loaded.spec.name} checkpoint, not a scene graph")
         if detector_sha256 and loaded.model.config.detector_sha256 != detector_sha256:
