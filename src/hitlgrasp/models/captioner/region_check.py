@@ -153,7 +153,7 @@ def ranked_explanations(model: Captioner, inputs: list[Tensor], detected: list[R
     from hitlgrasp.models.captioner.relation_check import check_relations, graph_models, read_graphs
 
     c = model.config
-    own = detected
+    as_detected = detected  # with their vectors, which a relation check's graphs read
     beams, detected = final_beams(model, inputs, detected)
 
     def in_order(b: list[Caption], d: Regions | None) -> list[Caption]:
@@ -170,7 +170,7 @@ def ranked_explanations(model: Captioner, inputs: list[Tensor], detected: list[R
         return ordered
     models = graph_models(check, c.detector_sha256)
     return [b if d is None else check_relations(b, read, read_graphs(check, models, d), check, c.region_min_score)
-            for b, read, d in zip(ordered, detected, own)]
+            for b, read, d in zip(ordered, detected, as_detected)]
 
 
 def readable_first(beams: list[Caption]) -> list[Caption]:
