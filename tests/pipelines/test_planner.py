@@ -200,3 +200,28 @@ def test_the_class_lookup_takes_whole_pixels_on_an_image_of_another_size(planner
     scale = (big.width / c.width, big.height / c.height) * 2
     box = [round(v * s) for v, s in zip(regions.boxes[0].tolist(), scale)]  # ints, as an annotation holds them
     assert planner.region_class(scene, box) == int(regions.labels[0])
+
+
+def test_a_relation_check_reads_the_graphs_the_self_check_and_the_asking_robot_read_again(planner, monkeypatch):
+    from hitlgrasp.models.captioner.config import RelationCheck
+    from hitlgrasp.models.scene_graph import inference
+
+    explainer = planner.parts.explainer()
+    graphs = planner.self_check.graphs  # the committed self-check's
+    check = RelationCheck(beams=4, threshold=0.6, graphs=graphs, width=320, height=240)
+    original = explainer.captioner.config
+    explainer.captioner.config = original.model_copy(update={"relation_check": check})
+    try:
+        record = SceneRecords(SAMPLE_SIM, "test")[1]
+        scene = planner.features(record.load_image())
+        own = explainer.captions(scene.regions())  # the check's graphs read in the captioner itself
+        reads = []
+        counted = inference.graspable_nodes
+        monkeypatch.setattr("hitlgrasp.pipelines.features.graspable_nodes",
+                            lambda *args: reads.append(args[0]) or counted(*args))
+        assert [c.text for c in scene.captions()] == [c.text for c in own]
+        assert len(reads) == len(graphs)
+        planner.ask(scene, lambda e: None, AskPolicy("graph", 0.5, graphs))
+        assert len(reads) == len(graphs)  # the self-check and the asking robot found every graph read
+    finally:
+        explainer.captioner.config = original

@@ -8,6 +8,7 @@ head and the grasp heads, so that a re-plan takes milliseconds.
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import torch
@@ -17,6 +18,8 @@ from torch import Tensor
 from hitlgrasp.data.transforms import image_tensor
 from hitlgrasp.models.captioner.model import Caption
 from hitlgrasp.models.region_detector.model import Regions
+from hitlgrasp.models.scene_graph.inference import GraphNodes, graspable_nodes
+from hitlgrasp.paths import WEIGHTS
 from hitlgrasp.pipelines.parts import Parts
 
 
@@ -43,8 +46,21 @@ class SceneFeatures:
         return self.captions()[0]
 
     def captions(self) -> list[Caption]:
-        """Every final beam of the captioner, in the order the robot would say them."""
-        return self.memo("captions", lambda: self.parts.explainer().captions(self.regions()))
+        """Every final beam of the captioner, in the order the robot would say them; a relation check in the
+        captioner reads its scene graphs through :meth:`graph_reading`, which the self-check and the asking
+        robot read again."""
+        def readings(_: int, regions: Regions) -> list[GraphNodes]:
+            check = self.parts.explainer().captioner.config.relation_check
+            return [self.graph_reading(WEIGHTS / name, check.width, check.height) for name in check.graphs]
+
+        return self.memo("captions", lambda: self.parts.explainer().captions(self.regions(), readings))
+
+    def graph_reading(self, stem: Path, width: int, height: int) -> GraphNodes:
+        """The scene graph of ``stem``'s nodes over the regions (read at ``width`` x ``height``, the detector's
+        input), boxes in the detector's input pixels: once per image, file and size."""
+        stem = Path(stem).resolve()
+        return self.memo(("graph-reading", str(stem), width, height), lambda: graspable_nodes(
+            self.parts.scene_graph_model(stem), self.regions(), width, height))
 
     def grounding_features(self, encoder: str) -> dict[int, Tensor]:
         """The grounding model's image features; from the region detector's pyramid when the detector has

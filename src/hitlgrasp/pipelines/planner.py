@@ -28,7 +28,7 @@ from hitlgrasp.models.box_geometry import most_overlapping
 from hitlgrasp.models.grasp_detector.model import GraspPrediction
 from hitlgrasp.models.grounding.inference import grounding_threshold
 from hitlgrasp.models.grounding.region_choice import RegionTable
-from hitlgrasp.models.scene_graph.inference import GraphNodes, graspable_nodes, node_figure_at
+from hitlgrasp.models.scene_graph.inference import GraphNodes, node_figure_at
 from hitlgrasp.paths import WEIGHTS
 from hitlgrasp.pipelines.ask import COVER_SIGNALS, GRAPH_SIGNALS, AskPolicy
 from hitlgrasp.pipelines.features import SceneFeatures
@@ -144,7 +144,7 @@ class Planner:
 
         def make() -> GraphNodes:
             c = self.parts.explainer().detector.config
-            found = graspable_nodes(self.parts.scene_graph_model(stem), scene.regions(), c.width, c.height)
+            found = scene.graph_reading(stem, c.width, c.height)
             sx, sy = scene.image.width / c.width, scene.image.height / c.height
             return found._replace(boxes=found.boxes * torch.tensor([sx, sy, sx, sy]))
 

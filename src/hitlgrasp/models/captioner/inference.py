@@ -16,7 +16,7 @@ from torch import Tensor
 
 from hitlgrasp.data.transforms import image_tensor
 from hitlgrasp.models.captioner.model import Caption, Captioner
-from hitlgrasp.models.captioner.region_check import ranked_explanations
+from hitlgrasp.models.captioner.region_check import GraphReadings, ranked_explanations
 from hitlgrasp.models.few_threads import few_threads
 from hitlgrasp.models.region_detector.cache import load_matching_detector
 from hitlgrasp.models.region_detector.inputs import region_inputs
@@ -67,13 +67,15 @@ class Explainer:
         return self.captions(regions)[0]
 
     @torch.inference_mode()
-    def captions(self, regions: Regions) -> list[Caption]:
-        """Every final beam, in the order the robot would say them (:meth:`caption` first)."""
+    def captions(self, regions: Regions, graph_readings: GraphReadings | None = None) -> list[Caption]:
+        """Every final beam, in the order the robot would say them (:meth:`caption` first); ``graph_readings``:
+        where the caller keeps the relation check's graphs' readings of these regions (region_check.py)."""
         c = self.detector.config
         m = self.captioner.config
         with few_threads():  # one image's beam search: small products, faster on one thread
             return ranked_explanations(self.captioner, [region_inputs(regions, c.width, c.height,
-                                                                      m.class_features)], [regions])[0]
+                                                                      m.class_features)], [regions],
+                                       graph_readings)[0]
 
     def explain(self, image: Image.Image) -> Explanation:
         regions = self.regions(image)

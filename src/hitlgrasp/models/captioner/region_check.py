@@ -15,7 +15,9 @@ not see.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import torch
 from torch import Tensor
@@ -27,7 +29,12 @@ from hitlgrasp.models.captioner.model import Caption, Captioner, pad_regions
 from hitlgrasp.models.region_detector.model import Regions
 from hitlgrasp.structures.scene import CLASSES
 
+if TYPE_CHECKING:
+    from hitlgrasp.models.scene_graph.inference import GraphNodes
+
 SAME_OBJECT_IOU = 0.5  # two detections this alike are one object, not a pair
+# the relation check's graphs' readings of image i's regions (with their vectors): (i, regions) -> one per graph
+GraphReadings = Callable[[int, Regions], "list[GraphNodes]"]
 
 
 def _holds(relation: str, subject: Tensor, obj: Tensor) -> bool:
@@ -143,12 +150,14 @@ def explain_batch(model: Captioner, inputs: list[Tensor], detected: list[Regions
     return [beams[0] for beams in ranked_explanations(model, inputs, detected)]
 
 
-def ranked_explanations(model: Captioner, inputs: list[Tensor], detected: list[Regions | None]
-                        ) -> list[list[Caption]]:
+def ranked_explanations(model: Captioner, inputs: list[Tensor], detected: list[Regions | None],
+                        graph_readings: GraphReadings | None = None) -> list[list[Caption]]:
     """Each image's final beams in the order the robot would say them: :func:`explain_batch`'s explanation first
     (the beam ranker's order, or ``choose``'s pick before the rest by probability), then, when the model has a
     relation check, the first of its best whose relation the scene graphs bear out (relation_check.py), so that a
-    robot that doubts its first explanation can say its next (pipelines/self_check.py)."""
+    robot that doubts its first explanation can say its next (pipelines/self_check.py). ``graph_readings``: the
+    check's graphs' readings of image i's regions, where a caller already keeps them (the pipelines share them
+    with the self-check and the asking robot); default: read here."""
     from hitlgrasp.models.captioner.beam_ranker import ranked  # they read this module's backing
     from hitlgrasp.models.captioner.relation_check import check_relations, graph_models, read_graphs
 
@@ -168,9 +177,14 @@ def ranked_explanations(model: Captioner, inputs: list[Tensor], detected: list[R
     check = c.relation_check
     if check is None or not c.region_check:
         return ordered
-    models = graph_models(check, c.detector_sha256)
-    return [b if d is None else check_relations(b, read, read_graphs(check, models, d), check, c.region_min_score)
-            for b, read, d in zip(ordered, detected, as_detected)]
+    if graph_readings is None:
+        models = graph_models(check, c.detector_sha256)
+
+        def graph_readings(_: int, regions: Regions) -> list[GraphNodes]:
+            return read_graphs(check, models, regions)
+
+    return [b if d is None else check_relations(b, read, graph_readings(i, d), check, c.region_min_score)
+            for i, (b, read, d) in enumerate(zip(ordered, detected, as_detected))]
 
 
 def readable_first(beams: list[Caption]) -> list[Caption]:
