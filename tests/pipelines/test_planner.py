@@ -223,5 +223,9 @@ def test_a_relation_check_reads_the_graphs_the_self_check_and_the_asking_robot_r
         assert len(reads) == len(graphs)
         planner.ask(scene, lambda e: None, AskPolicy("graph", 0.5, graphs))
         assert len(reads) == len(graphs)  # the self-check and the asking robot found every graph read
+        explainer.captioner.config = original.model_copy(update={"relation_check": check,
+                                                                 "detector_sha256": "0" * 64})
+        with pytest.raises(ValueError, match="another region detector"):
+            planner.features(record.load_image()).captions()
     finally:
         explainer.captioner.config = original

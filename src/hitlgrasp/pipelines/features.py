@@ -17,6 +17,7 @@ from torch import Tensor
 
 from hitlgrasp.data.transforms import image_tensor
 from hitlgrasp.models.captioner.model import Caption
+from hitlgrasp.models.captioner.relation_check import same_detector
 from hitlgrasp.models.region_detector.model import Regions
 from hitlgrasp.models.scene_graph.inference import GraphNodes, graspable_nodes
 from hitlgrasp.paths import WEIGHTS
@@ -50,7 +51,10 @@ class SceneFeatures:
         captioner reads its scene graphs through :meth:`graph_reading`, which the self-check and the asking
         robot read again."""
         def readings(_: int, regions: Regions) -> list[GraphNodes]:
-            check = self.parts.explainer().captioner.config.relation_check
+            c = self.parts.explainer().captioner.config
+            check = c.relation_check
+            for name in check.graphs:
+                same_detector(self.parts.scene_graph_model(WEIGHTS / name), name, c.detector_sha256)
             return [self.graph_reading(WEIGHTS / name, check.width, check.height) for name in check.graphs]
 
         return self.memo("captions", lambda: self.parts.explainer().captions(self.regions(), readings))

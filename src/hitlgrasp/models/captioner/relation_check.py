@@ -36,11 +36,16 @@ def _graph_models(stems: tuple[str, ...], detector_sha256: str) -> tuple:
             raise ValueError(f"the relation check's scene graph cannot be read: {err}") from err
         if loaded.spec.name != "scenegraph":
             raise ValueError(f"the relation check's {stem} is a {loaded.spec.name} checkpoint, not a scene graph")
-        if detector_sha256 and loaded.model.config.detector_sha256 != detector_sha256:
-            raise ValueError(f"the relation check's scene graph {stem} reads another region detector's regions "
-                             "than the captioner")
-        models.append(loaded.model)
+        models.append(same_detector(loaded.model, stem, detector_sha256))
     return tuple(models)
+
+
+def same_detector(graph: object, stem: str | Path, detector_sha256: str) -> object:
+    """``graph``, or a ValueError where it reads another region detector's regions than the captioner's."""
+    if detector_sha256 and graph.config.detector_sha256 != detector_sha256:
+        raise ValueError(f"the relation check's scene graph {stem} reads another region detector's regions "
+                         "than the captioner")
+    return graph
 
 
 def graph_models(check: RelationCheck, detector_sha256: str) -> tuple:
