@@ -17,10 +17,9 @@ from torch import Tensor
 
 from hitlgrasp.data.transforms import image_tensor
 from hitlgrasp.models.captioner.model import Caption
-from hitlgrasp.models.captioner.relation_check import same_detector
+from hitlgrasp.models.captioner.relation_check import graph_paths, same_detector
 from hitlgrasp.models.region_detector.model import Regions
 from hitlgrasp.models.scene_graph.inference import GraphNodes, graspable_nodes
-from hitlgrasp.paths import WEIGHTS
 from hitlgrasp.pipelines.parts import Parts
 
 
@@ -53,9 +52,9 @@ class SceneFeatures:
         def readings(_: int, regions: Regions) -> list[GraphNodes]:
             c = self.parts.explainer().captioner.config
             check = c.relation_check
-            for name in check.graphs:
-                same_detector(self.parts.scene_graph_model(WEIGHTS / name), name, c.detector_sha256)
-            return [self.graph_reading(WEIGHTS / name, check.width, check.height) for name in check.graphs]
+            for stem in graph_paths(check):
+                same_detector(self.parts.scene_graph_model(stem), stem, c.detector_sha256)
+            return [self.graph_reading(stem, check.width, check.height) for stem in graph_paths(check)]
 
         return self.memo("captions", lambda: self.parts.explainer().captions(self.regions(), readings))
 

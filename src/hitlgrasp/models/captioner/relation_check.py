@@ -48,10 +48,15 @@ def same_detector(graph: object, stem: str | Path, detector_sha256: str) -> obje
     return graph
 
 
+def graph_paths(check: RelationCheck) -> list[Path]:
+    """The check's scene-graph checkpoint stems (named in weights/, or absolute), resolved."""
+    return [(WEIGHTS / g).resolve() for g in check.graphs]
+
+
 def graph_models(check: RelationCheck, detector_sha256: str) -> tuple:
-    """The check's scene graphs (named in weights/, or absolute), loaded once; ValueError when one is not a scene
-    graph of the captioner's detector."""
-    return _graph_models(tuple(str((WEIGHTS / g).resolve()) for g in check.graphs), detector_sha256)
+    """The check's scene graphs, loaded once; ValueError when one is not a scene graph of the captioner's
+    detector."""
+    return _graph_models(tuple(str(p) for p in graph_paths(check)), detector_sha256)
 
 
 def relation_support(text: str, read: Regions, graphs: list[GraphNodes], min_score: float) -> float:
