@@ -9,8 +9,9 @@ from hitlgrasp.registry import get_task, tasks
 
 # run configs are named after their task (configs/ask.json is the asking robot's operating point)
 FILES = sorted(p for p in CONFIGS.rglob("*.json") if p.stem.split("_")[0] in tasks())
-# the issues' training budgets on 2 cores (the detector and the captioner share 75 minutes)
-BUDGET_MINUTES = {"grasp": 60, "grounding": 45, "detector": 45, "captioner": 35, "scenegraph": 30}
+# the issues' training budgets on 2 cores (the detector and the captioner share 75 minutes; the occlusion reader, a
+# pilot for the asking robot, keeps within the scene graph's)
+BUDGET_MINUTES = {"grasp": 60, "grounding": 45, "detector": 45, "captioner": 35, "scenegraph": 30, "occlusion": 30}
 
 
 def test_configs_are_found():

@@ -20,7 +20,7 @@ from hitlgrasp.engine.checkpoint_info import CheckpointError, paths, read_info
 # every model family's registration module, imported on first use of the registry
 FAMILIES = ("hitlgrasp.models.grasp_detector.registration", "hitlgrasp.models.grounding.registration",
             "hitlgrasp.models.region_detector.registration", "hitlgrasp.models.captioner.registration",
-            "hitlgrasp.models.scene_graph.registration")
+            "hitlgrasp.models.scene_graph.registration", "hitlgrasp.models.occlusion.registration")
 
 
 @dataclass(frozen=True)

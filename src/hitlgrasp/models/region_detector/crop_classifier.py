@@ -36,7 +36,8 @@ def size_features(boxes: Tensor) -> Tensor:
     return torch.log(sizes / REFERENCE_SIZE)
 
 
-def _stage(inputs: int, outputs: int, convolutions: int) -> nn.Sequential:
+def conv_stage(inputs: int, outputs: int, convolutions: int) -> nn.Sequential:
+    """``convolutions`` 3x3 convolutions with batch norm and leaky ReLU, then a 2x2 max pool."""
     layers: list[nn.Module] = []
     for k in range(convolutions):
         layers += [nn.Conv2d(inputs if k == 0 else outputs, outputs, 3, padding=1, bias=False),
@@ -52,7 +53,7 @@ class CropClassifier(nn.Module):
         self.config = config
         stages, inputs = [], 3
         for k, outputs in enumerate(config.channels):
-            stages.append(_stage(inputs, outputs, 1 if k == 0 else 2))
+            stages.append(conv_stage(inputs, outputs, 1 if k == 0 else 2))
             inputs = outputs
         self.body = nn.Sequential(*stages)
         self.head = nn.Sequential(nn.Linear(inputs + 2, config.hidden), nn.ReLU(), nn.Dropout(config.dropout),

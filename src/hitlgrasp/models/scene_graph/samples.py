@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Protocol
 
 import torch
 from torch import Tensor
@@ -50,7 +51,14 @@ class GraphSample:
         return torch.tensor(out, dtype=torch.long)
 
 
-def nodes(regions: Regions, config: SceneGraphConfig) -> Tensor:
+class NodeSelection(Protocol):
+    """What chooses the regions a model reads (the scene graph's nodes, and the occlusion reader's regions)."""
+
+    min_score: float
+    max_nodes: int
+
+
+def nodes(regions: Regions, config: NodeSelection) -> Tensor:
     """Indices of the regions that become nodes: scored at least ``min_score``, best first, at most
     ``max_nodes``, and the best region even when none reaches the score."""
     order = torch.argsort(regions.scores, descending=True)
