@@ -20,10 +20,9 @@ from hitlgrasp.models.box_geometry import PAIR_GEOMETRY, relative_geometry
 from hitlgrasp.models.fast_inference import FastInference
 from hitlgrasp.models.occlusion.config import OUTCOMES, OcclusionConfig
 from hitlgrasp.models.region_detector.crop_classifier import conv_stage, square_boxes
+from hitlgrasp.models.region_detector.model import IMAGE_MEAN, IMAGE_STD
 from hitlgrasp.models.threaded_roi_align import roi_align
 
-IMAGE_MEAN = (0.485, 0.456, 0.406)
-IMAGE_STD = (0.229, 0.224, 0.225)
 FIRST_ON_SECOND, SECOND_ON_FIRST = OUTCOMES.index("first on second"), OUTCOMES.index("second on first")
 
 
@@ -66,7 +65,8 @@ class OcclusionNet(nn.Module):
 
     Its first stages name, for every cell of the crop, which of the two objects it shows (taught by the generated
     instance masks in training); the head reads, beside the pooled features, how much of the overlap of the two
-    boxes each object owns: the upper one owns it."""
+    boxes each object owns (the upper one owns it), how much of each box it shows, and how much the overlap looks
+    like each object's own cells."""
 
     def __init__(self, config: OcclusionConfig):
         super().__init__()
@@ -170,7 +170,7 @@ def owner_targets(segmentation: Tensor, squares: Tensor, first: Tensor, second: 
 
 
 def normalise(images: Tensor) -> Tensor:
-    """(B, 3, H, W) images in [0, 1] as the network reads them."""
+    """(B, 3, H, W) images in [0, 1] as the network reads them (the region detector's normalisation)."""
     mean = torch.tensor(IMAGE_MEAN).view(1, 3, 1, 1)
     std = torch.tensor(IMAGE_STD).view(1, 3, 1, 1)
     return (images - mean) / std

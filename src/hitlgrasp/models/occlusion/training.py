@@ -114,6 +114,6 @@ class OcclusionTask(TrainingTask):
 
 
 def jittered(boxes: Tensor, spread: float, generator: torch.Generator) -> Tensor:
-    """Each box's corners moved by up to ``spread`` of its size (normal), so that loose boxes read as well."""
+    """Each box's corners moved by a normal draw of ``spread`` times its size, so that loose boxes read as well."""
     size = (boxes[:, 2:] - boxes[:, :2]).clamp(min=1.0).repeat(1, 2)
     return boxes + size * spread * torch.randn(boxes.shape, generator=generator)
