@@ -14,14 +14,13 @@ from pathlib import Path
 
 import torch
 from torch import Tensor
-from torchvision.ops import box_iou
 
 from hitlgrasp.data.records import SceneRecord
 from hitlgrasp.models.occlusion.config import OUTCOMES, OcclusionConfig
 from hitlgrasp.models.occlusion.model import touching_pairs
 from hitlgrasp.models.region_detector.cache import split_regions
 from hitlgrasp.models.region_detector.model import RegionDetector, Regions
-from hitlgrasp.models.scene_graph.samples import nodes, object_boxes
+from hitlgrasp.models.scene_graph.samples import matched_objects, nodes, object_boxes
 
 
 @dataclass
@@ -57,14 +56,8 @@ def pair_sample(record: SceneRecord, regions: Regions, width: int, height: int, 
                 ) -> PairSample:
     """``regions`` in the pixels of a ``width`` x ``height`` view of the record's image (what the reader reads at
     test time)."""
-    keep = nodes(regions, config)
-    boxes = regions.boxes[keep].float()
-    true_boxes = object_boxes(record, width, height)
-    matched = torch.zeros(len(keep), dtype=torch.long)
-    if len(keep) and len(true_boxes):
-        iou, best = box_iou(boxes, true_boxes).max(1)
-        indices = torch.tensor([o.index for o in record.scene.objects])
-        matched = torch.where(iou >= 0.5, indices[best], matched)
+    boxes = regions.boxes[nodes(regions, config)].float()
+    matched = matched_objects(boxes, record, width, height)
     pairs = touching_pairs(boxes, config.touch)
     return PairSample(record, boxes, matched, pairs, pair_labels(record, matched, pairs), width, height)
 

@@ -73,13 +73,22 @@ def graph_sample(record: SceneRecord, regions: Regions, width: int, height: int,
     kept = Regions(regions.boxes[keep], regions.labels[keep], regions.scores[keep], regions.features[keep])
     true_boxes = object_boxes(record, width, height)
     indices = [o.index for o in record.scene.objects]
-    matched = torch.zeros(len(keep), dtype=torch.long)
-    if len(keep) and len(true_boxes):
-        iou, best = box_iou(kept.boxes.float(), true_boxes).max(1)
-        matched = torch.where(iou >= 0.5, torch.tensor(indices)[best], matched)
+    matched = matched_objects(kept.boxes.float(), record, width, height)
     scale = torch.tensor([width, height, width, height], dtype=torch.float32)
     return GraphSample(record, region_inputs(kept, width, height, True), kept.boxes.float() / scale,
                        kept.boxes.float(), kept.labels, kept.scores.float(), matched, true_boxes, indices)
+
+
+def matched_objects(boxes: Tensor, record: SceneRecord, width: int, height: int) -> Tensor:
+    """(N,) the VMRD index of the true object each box (N, 4; pixels of a ``width`` x ``height`` view) overlaps
+    most, if by IoU 0.5; 0 for none."""
+    true_boxes = object_boxes(record, width, height)
+    matched = torch.zeros(len(boxes), dtype=torch.long)
+    if len(boxes) and len(true_boxes):
+        iou, best = box_iou(boxes, true_boxes).max(1)
+        indices = torch.tensor([o.index for o in record.scene.objects])
+        matched = torch.where(iou >= 0.5, indices[best], matched)
+    return matched
 
 
 def object_boxes(record: SceneRecord, width: int, height: int) -> Tensor:
